@@ -51,7 +51,9 @@ def terrain_queries(n: int, size: int = 1000, seed: int = 7):
     while len(queries) < n:
         a, b = free[rng.integers(len(free))], free[rng.integers(len(free))]
         if np.hypot(*(a - b)) > 0.7 * size:
-            queries.append((grid.cell_center(int(a[1]), int(a[0])), grid.cell_center(int(b[1]), int(b[0]))))
+            queries.append(
+                (grid.cell_center(int(a[1]), int(a[0])), grid.cell_center(int(b[1]), int(b[0])))
+            )
     return grid, queries
 
 
@@ -71,7 +73,9 @@ def time_query(grid, start, goal, method, repeat):
 
 
 def run(label, grid, queries, methods, repeat):
-    print(f"\n## {label}: {grid.shape[1]} x {grid.shape[0]} cells, {len(queries)} queries, best of {repeat}")
+    print(
+        f"\n## {label}: {grid.shape[1]} x {grid.shape[0]} cells, {len(queries)} queries, best of {repeat}"
+    )
     times = {m: [] for m in methods}
     costs = {m: [] for m in methods}
     for s, g in queries:
@@ -95,7 +99,9 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="2 terrain queries, 2 repeats")
     ap.add_argument("--queries", type=int, default=5, help="terrain queries (default 5)")
-    ap.add_argument("--repeat", type=int, default=3, help="timed runs per query, best kept (default 3)")
+    ap.add_argument(
+        "--repeat", type=int, default=3, help="timed runs per query, best kept (default 3)"
+    )
     args = ap.parse_args(argv)
     nq, rep = (2, 2) if args.quick else (args.queries, args.repeat)
     methods = []
@@ -107,14 +113,20 @@ def main(argv=None) -> None:
                 print(f"(skipping {m}: {exc})")
             continue
         methods.append(m)
-    print(f"# any-angle planners vs terrapath A* ({platform.processor() or platform.machine()}, "
-          f"Python {platform.python_version()}); methods: {', '.join(methods)}")
-    seed = run("seed-field (inflated for the vehicle)", *seed_field_queries(), methods, max(rep, 10))
+    print(
+        f"# any-angle planners vs terrapath A* ({platform.processor() or platform.machine()}, "
+        f"Python {platform.python_version()}); methods: {', '.join(methods)}"
+    )
+    seed = run(
+        "seed-field (inflated for the vehicle)", *seed_field_queries(), methods, max(rep, 10)
+    )
     terrain = run("terrain1000 (cost 1-3 + 60 discs)", *terrain_queries(nq), methods, rep)
     print("\n## goals")
     for m in methods:
         ok = max(seed[m]) < 0.010
-        print(f"- {m}: seed-field {max(seed[m]) * 1e3:.2f} ms ({'ok' if ok else 'MISSED'}: < 10 ms)")
+        print(
+            f"- {m}: seed-field {max(seed[m]) * 1e3:.2f} ms ({'ok' if ok else 'MISSED'}: < 10 ms)"
+        )
     for m in methods:
         if m == "astar":
             continue

@@ -95,7 +95,12 @@ class Terrapath:
         self.jump_points = jump_points
 
     def __call__(self, s, g):
-        res = plan(self.grid, (s[1] + 0.5, s[0] + 0.5), (g[1] + 0.5, g[0] + 0.5), jump_points=self.jump_points)
+        res = plan(
+            self.grid,
+            (s[1] + 0.5, s[0] + 0.5),
+            (g[1] + 0.5, g[0] + 0.5),
+            jump_points=self.jump_points,
+        )
         self.last = res
         if res.path is None:
             return None
@@ -127,7 +132,9 @@ class Tcod:
         self.c = c.astype(np.int32)
 
     def __call__(self, s, g):
-        return self.fn(self.c, start_points=[tuple(s)], end_points=[tuple(g)], cardinal=70, diagonal=99)
+        return self.fn(
+            self.c, start_points=[tuple(s)], end_points=[tuple(g)], cardinal=70, diagonal=99
+        )
 
 
 class Skimage:
@@ -166,7 +173,12 @@ class NetworkX:
             L = SQRT2 if dr and dc else 1.0
             w = L * (cost[rr, cc] + cost[rr + dr, cc + dc]) / 2.0
             G.add_weighted_edges_from(
-                zip(zip(rr[ok].tolist(), cc[ok].tolist(), strict=True), zip((rr[ok] + dr).tolist(), (cc[ok] + dc).tolist(), strict=True), w[ok].tolist(), strict=True)
+                zip(
+                    zip(rr[ok].tolist(), cc[ok].tolist(), strict=True),
+                    zip((rr[ok] + dr).tolist(), (cc[ok] + dc).tolist(), strict=True),
+                    w[ok].tolist(),
+                    strict=True,
+                )
             )
         self.G = G
         self.cmin = float(cost[free].min())
@@ -178,7 +190,9 @@ class NetworkX:
             dr, dc = abs(a[0] - b[0]), abs(a[1] - b[1])
             return cmin * (max(dr, dc) + (SQRT2 - 1) * min(dr, dc))
 
-        return np.array(self.nx.astar_path(self.G, tuple(s), tuple(g), heuristic=h, weight="weight"))
+        return np.array(
+            self.nx.astar_path(self.G, tuple(s), tuple(g), heuristic=h, weight="weight")
+        )
 
 
 # ---------------------------------------------------------------------------- workloads
@@ -268,7 +282,9 @@ def run_map(label, grid, queries, repeat, peers, nx_queries):
                 if opt is not None:
                     tp_err = max(tp_err, abs(pl.last.cost - opt))
                 if bad or abs(c - pl.last.cost) > 1e-6 * max(1.0, c):
-                    raise AssertionError(f"{label}: terrapath path fails its own score ({c} vs {pl.last.cost})")
+                    raise AssertionError(
+                        f"{label}: terrapath path fails its own score ({c} vs {pl.last.cost})"
+                    )
             cuts += bad
             excess.append(c / opt_costs[qi] - 1.0)
         rows[pl.name] = {
@@ -287,9 +303,15 @@ def run_map(label, grid, queries, repeat, peers, nx_queries):
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="5 queries per map, 1 repeat")
-    ap.add_argument("--queries", type=int, default=None, help="longest queries per map (default 20)")
-    ap.add_argument("--repeat", type=int, default=None, help="timings per query, best kept (default 3)")
-    ap.add_argument("--markdown", type=FsPath, default=None, help="also write the table to this file")
+    ap.add_argument(
+        "--queries", type=int, default=None, help="longest queries per map (default 20)"
+    )
+    ap.add_argument(
+        "--repeat", type=int, default=None, help="timings per query, best kept (default 3)"
+    )
+    ap.add_argument(
+        "--markdown", type=FsPath, default=None, help="also write the table to this file"
+    )
     args = ap.parse_args(argv)
     nq = args.queries or (5 if args.quick else 20)
     repeat = args.repeat or (1 if args.quick else 3)
@@ -340,7 +362,9 @@ def main(argv=None) -> int:
         print(line, flush=True)
         lines.append(line)
     if args.markdown:
-        cmd = "python benchmarks/bench_astar.py " + " ".join(argv if argv is not None else sys.argv[1:])
+        cmd = "python benchmarks/bench_astar.py " + " ".join(
+            argv if argv is not None else sys.argv[1:]
+        )
         head = [
             "# Grid A* benchmark",
             "",

@@ -32,7 +32,9 @@ from terrapath.scenarios import load_scenario
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--drives", type=int, default=20, help="seeded drives per re-planner for the latency table")
+    ap.add_argument(
+        "--drives", type=int, default=20, help="seeded drives per re-planner for the latency table"
+    )
     args = ap.parse_args()
     plain = load_scenario("seed-field")
     hidden = load_scenario("seed-field-hidden")
@@ -40,12 +42,19 @@ def main() -> None:
     for rp in ("local", "full", "incremental"):  # warm-up: compile the kernels
         drive(hidden, replanner=rp, threaded=False, max_time_s=20.0)
 
-    print(f"# terrapath drive benchmark ({platform.processor() or platform.machine()}, Python {platform.python_version()})\n")
+    print(
+        f"# terrapath drive benchmark ({platform.processor() or platform.machine()}, Python {platform.python_version()})\n"
+    )
     print("## Simulation speed (threaded, measured latency)\n")
-    print("| scenario | re-planner | outcome | simulated s | wall s | wall per 60 s simulated | x real time |")
+    print(
+        "| scenario | re-planner | outcome | simulated s | wall s | wall per 60 s simulated | x real time |"
+    )
     print("|---|---|---|---:|---:|---:|---:|")
-    for name, scn, kw in (("seed-field", plain, {}), ("seed-field-hidden", hidden, {}),
-                          ("seed-field-hidden + roulette", hidden, {"roulette": {"chance": 100}})):
+    for name, scn, kw in (
+        ("seed-field", plain, {}),
+        ("seed-field-hidden", hidden, {}),
+        ("seed-field-hidden + roulette", hidden, {"roulette": {"chance": 100}}),
+    ):
         for rp in ("local", "full", "incremental"):
             best = None
             for _ in range(3):
@@ -55,8 +64,10 @@ def main() -> None:
                 best = wall if best is None else min(best, wall)
             assert best is not None
             per60 = best * 60.0 / log.drive_time_s
-            print(f"| {name} | {rp} | {log.outcome} | {log.drive_time_s:.1f} | {best:.3f} | {per60:.3f} | "
-                  f"{log.drive_time_s / best:.0f} |")
+            print(
+                f"| {name} | {rp} | {log.outcome} | {log.drive_time_s:.1f} | {best:.3f} | {per60:.3f} | "
+                f"{log.drive_time_s / best:.0f} |"
+            )
 
     print(f"\n## Re-plan latency ({args.drives} seeded drives each, roulette 1/100 per step)\n")
     print("| re-planner | drives reached | re-plans | median ms | p90 ms | max ms | collisions |")
@@ -69,8 +80,10 @@ def main() -> None:
             reached += log.reached
             coll += log.collisions
         ms = np.array(el) * 1e3
-        print(f"| {rp} | {reached}/{args.drives} | {len(ms)} | {statistics.median(ms):.3f} | "
-              f"{np.percentile(ms, 90):.3f} | {ms.max():.2f} | {coll} |")
+        print(
+            f"| {rp} | {reached}/{args.drives} | {len(ms)} | {statistics.median(ms):.3f} | "
+            f"{np.percentile(ms, 90):.3f} | {ms.max():.2f} | {coll} |"
+        )
 
 
 if __name__ == "__main__":

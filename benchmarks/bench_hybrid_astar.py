@@ -87,7 +87,9 @@ def queries(grid: GridMap, n: int, dmin: float, dmax: float, seed: int) -> list[
 
 
 def run(name: str, grid: GridMap, qs: list[tuple], opts: HybridAStarOptions, repeat: int) -> dict:
-    plan_hybrid_astar(grid, qs[0][0], qs[0][1], opts, heading=qs[0][2], goal_heading=qs[0][3])  # warm-up (JIT)
+    plan_hybrid_astar(
+        grid, qs[0][0], qs[0][1], opts, heading=qs[0][2], goal_heading=qs[0][3]
+    )  # warm-up (JIT)
     times, exps, reached = [], [], 0
     for s, g, hs, hg in qs:
         best = math.inf
@@ -118,21 +120,37 @@ def main() -> None:
     ap.add_argument("--no-smooth", action="store_true")
     ap.add_argument("--map", choices=["nav2-384", "km-0.5", "all"], default="all")
     args = ap.parse_args()
-    opts = HybridAStarOptions(motion_model="reeds-shepp" if args.reverse else "dubins", smooth=not args.no_smooth)
-    print(f"# hybrid-astar, {opts.motion_model}, smooth={opts.smooth}; {platform.processor() or platform.machine()}, "
-          f"python {platform.python_version()}")
+    opts = HybridAStarOptions(
+        motion_model="reeds-shepp" if args.reverse else "dubins", smooth=not args.no_smooth
+    )
+    print(
+        f"# hybrid-astar, {opts.motion_model}, smooth={opts.smooth}; {platform.processor() or platform.machine()}, "
+        f"python {platform.python_version()}"
+    )
     rows = []
     if args.map in ("nav2-384", "all"):
         g = nav2_like_map()
-        rows.append(run("nav2-384 (0.25 m)", g, queries(g, args.queries, 40.0, 90.0, 7), opts, args.repeat))
+        rows.append(
+            run("nav2-384 (0.25 m)", g, queries(g, args.queries, 40.0, 90.0, 7), opts, args.repeat)
+        )
     if args.map in ("km-0.5", "all"):
         g = km_map()
-        rows.append(run("km-0.5 (2000^2, 500 m)", g, queries(g, args.queries, 499.0, 501.0, 11), opts, args.repeat))
+        rows.append(
+            run(
+                "km-0.5 (2000^2, 500 m)",
+                g,
+                queries(g, args.queries, 499.0, 501.0, 11),
+                opts,
+                args.repeat,
+            )
+        )
     print("| map | queries | median ms | p90 ms | median expansions | reached |")
     print("|---|---|---|---|---|---|")
     for r in rows:
-        print(f"| {r['map']} | {r['queries']} | {r['median_ms']:.2f} | {r['p90_ms']:.2f} | "
-              f"{r['median_expansions']:.0f} | {r['reached']}/{r['queries']} |")
+        print(
+            f"| {r['map']} | {r['queries']} | {r['median_ms']:.2f} | {r['p90_ms']:.2f} | "
+            f"{r['median_expansions']:.0f} | {r['reached']}/{r['queries']} |"
+        )
 
 
 if __name__ == "__main__":

@@ -42,7 +42,10 @@ def main() -> None:
     ap.add_argument("--method", default="astar")
     args = ap.parse_args()
     out = subprocess.run(
-        [sys.executable, "-c", CHILD, str(args.size), args.method], capture_output=True, text=True, check=True
+        [sys.executable, "-c", CHILD, str(args.size), args.method],
+        capture_output=True,
+        text=True,
+        check=True,
     ).stdout
     r = json.loads(out.strip().splitlines()[-1])
     verdict = "OK" if r["peak_rss_mb"] < 1024 else "OVER 1 GB"

@@ -100,7 +100,9 @@ def drive(grid, start, goal, method, rng, ahead_m, radius_m, step_m, max_events,
                 # A* from the same place: a Field D* path may run along a cell edge, whose point
                 # A* snaps to the cell on its north/east side; use a free cell that touches it.
                 nudges = [(0.0, 0.0)] + [(dx, dy) for dx in (-1e-6, 1e-6) for dy in (-1e-6, 1e-6)]
-                a_pos = next(pos + d for d in np.array(nudges) if snap.cost_at(*(pos + d)) < math.inf)
+                a_pos = next(
+                    pos + d for d in np.array(nudges) if snap.cost_at(*(pos + d)) < math.inf
+                )
                 t0 = time.perf_counter()
                 plan_astar(snap, a_pos, goal)
                 rec["astar_cold"] = time.perf_counter() - t0
@@ -112,7 +114,9 @@ def drive(grid, start, goal, method, rng, ahead_m, radius_m, step_m, max_events,
             if not (math.isinf(f.cost) and math.isinf(res.cost)):
                 rel = abs(res.cost - f.cost) / f.cost
                 if rel > 1e-9:
-                    raise AssertionError(f"{method}: incremental cost {res.cost} != fresh {f.cost} (rel {rel:.2e})")
+                    raise AssertionError(
+                        f"{method}: incremental cost {res.cost} != fresh {f.cost} (rel {rel:.2e})"
+                    )
         out.append(rec)
     return out
 
@@ -130,7 +134,9 @@ def terrain_1000(seed: int) -> GridMap:
         sub = (X[y0:y1, x0:x1] + 0.5 - cx) ** 2 + (Y[y0:y1, x0:x1] + 0.5 - cy) ** 2 <= r * r
         cost[y0:y1, x0:x1][sub] = np.inf
     for x, y in ((50, 50), (950, 950)):
-        cost[y - 12 : y + 12, x - 12 : x + 12] = np.minimum(cost[y - 12 : y + 12, x - 12 : x + 12], 3.0)
+        cost[y - 12 : y + 12, x - 12 : x + 12] = np.minimum(
+            cost[y - 12 : y + 12, x - 12 : x + 12], 3.0
+        )
     return GridMap(cost)
 
 
@@ -139,7 +145,10 @@ def ms(v: float) -> str:
 
 
 def report(title: str, recs: list[dict], method: str) -> dict:
-    med = {k: statistics.median(r[k] for r in recs) for k in ("inc", "fresh", "fresh_cold", "astar", "astar_cold")}
+    med = {
+        k: statistics.median(r[k] for r in recs)
+        for k in ("inc", "fresh", "fresh_cold", "astar", "astar_cold")
+    }
     exp_inc = statistics.median(r["exp"] for r in recs)
     exp_fresh = statistics.median(r["fresh_exp"] for r in recs)
     print(
@@ -159,7 +168,9 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     n_small = args.drives or (3 if args.quick else 20)
     n_big = args.drives or (1 if args.quick else 4)
-    print(f"# bench_replan: python {platform.python_version()}, numpy {np.__version__}, {platform.machine()}")
+    print(
+        f"# bench_replan: python {platform.python_version()}, numpy {np.__version__}, {platform.machine()}"
+    )
     # Warm-up: compile every kernel outside the timings.
     g = GridMap(np.random.default_rng(0).uniform(1.0, 2.0, (30, 30)))
     for m in FRESH:

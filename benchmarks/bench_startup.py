@@ -33,8 +33,10 @@ def main() -> None:
             t = time.perf_counter()
             subprocess.run(full, check=True, capture_output=True)
             times.append(time.perf_counter() - t)
-    print(f"terrapath plan seed-field --out path.geojson: median {statistics.median(times):.2f} s, "
-          f"min {min(times):.2f} s over {args.runs} runs (goal < 2 s)")
+    print(
+        f"terrapath plan seed-field --out path.geojson: median {statistics.median(times):.2f} s, "
+        f"min {min(times):.2f} s over {args.runs} runs (goal < 2 s)"
+    )
 
 
 if __name__ == "__main__":

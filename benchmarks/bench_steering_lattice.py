@@ -42,8 +42,16 @@ CONFIGS = [
     ("lattice ctg w=1 (optimal)", SteeringLatticeOptions.optimal(), False),
     ("lattice ctg w=1.2", SteeringLatticeOptions(heuristic_weight=1.2), False),
     ("lattice euclid w=1 (optimal)", SteeringLatticeOptions.optimal(heuristic="euclidean"), False),
-    ("lattice euclid w=1.5", SteeringLatticeOptions(heuristic="euclidean", heuristic_weight=1.5), False),
-    ("lattice euclid w=2", SteeringLatticeOptions(heuristic="euclidean", heuristic_weight=2.0), False),
+    (
+        "lattice euclid w=1.5",
+        SteeringLatticeOptions(heuristic="euclidean", heuristic_weight=1.5),
+        False,
+    ),
+    (
+        "lattice euclid w=2",
+        SteeringLatticeOptions(heuristic="euclidean", heuristic_weight=2.0),
+        False,
+    ),
     ("lattice ctg w=1, 16 bins", SteeringLatticeOptions.optimal(n_heading_bins=16), False),
     ("lattice report (euclid w=20)", SteeringLatticeOptions.report(), False),
 ]
@@ -63,8 +71,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--repeat", type=int, default=21, help="timed calls per planner and scenario")
     args = ap.parse_args()
-    print(f"# {platform.processor() or platform.machine()}, Python {platform.python_version()}, "
-          f"median of {args.repeat} calls")
+    print(
+        f"# {platform.processor() or platform.machine()}, Python {platform.python_version()}, "
+        f"median of {args.repeat} calls"
+    )
     header = f"{'scenario':<11} {'planner':<30} {'ms':>9} {'status':<12} {'exp':>8} {'cost':>9} {'objective':>9}"
     print(header)
     print("-" * len(header))
@@ -72,25 +82,36 @@ def main() -> None:
         scn = load_scenario(name)
         inflated = scn.grid.inflate_for(scn.vehicle)
         ms, res = median_ms(
-            lambda scn=scn, inflated=inflated: plan_astar(inflated, scn.start, scn.goal, heading=scn.heading),
+            lambda scn=scn, inflated=inflated: plan_astar(
+                inflated, scn.start, scn.goal, heading=scn.heading
+            ),
             args.repeat,
         )
-        print(f"{name:<11} {'astar (inflated map)':<30} {ms:9.3f} {res.status.value:<12} {res.expansions:8d} "
-              f"{res.cost:9.2f} {'':>9}")
+        print(
+            f"{name:<11} {'astar (inflated map)':<30} {ms:9.3f} {res.status.value:<12} {res.expansions:8d} "
+            f"{res.cost:9.2f} {'':>9}"
+        )
         for label, opts, cold in CONFIGS:
 
             def run(scn=scn, opts=opts, cold=cold):
                 if cold:
                     steering_lattice._FIELDS.clear()  # time the per-(map, goal) set-up too
                 return plan_steering_lattice(
-                    scn.grid, scn.start, scn.goal, opts,
-                    heading=scn.heading, goal_heading=scn.goal_heading, vehicle=scn.vehicle,
+                    scn.grid,
+                    scn.start,
+                    scn.goal,
+                    opts,
+                    heading=scn.heading,
+                    goal_heading=scn.goal_heading,
+                    vehicle=scn.vehicle,
                 )
 
             ms, res = median_ms(run, args.repeat)
             obj = res.stats.get("objective", float("inf"))
-            print(f"{name:<11} {label:<30} {ms:9.3f} {res.status.value:<12} {res.expansions:8d} "
-                  f"{res.cost:9.2f} {obj:9.2f}")
+            print(
+                f"{name:<11} {label:<30} {ms:9.3f} {res.status.value:<12} {res.expansions:8d} "
+                f"{res.cost:9.2f} {obj:9.2f}"
+            )
 
 
 if __name__ == "__main__":

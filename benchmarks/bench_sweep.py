@@ -26,19 +26,26 @@ from terrapath.experiments.spec import spec_from_dict
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--runs", type=int, default=10, help="timed plans per run (the spec's measure.runs)")
+    ap.add_argument(
+        "--runs", type=int, default=10, help="timed plans per run (the spec's measure.runs)"
+    )
     args = ap.parse_args()
     base = load_spec("report-methods")
     from importlib import resources
 
     import yaml
 
-    data = yaml.safe_load(resources.files("terrapath.experiments").joinpath("specs", "report-methods.yaml")
-                          .read_text())
+    data = yaml.safe_load(
+        resources.files("terrapath.experiments")
+        .joinpath("specs", "report-methods.yaml")
+        .read_text()
+    )
     data["measure"]["runs"] = args.runs
     spec = spec_from_dict(data, source="report-methods")
-    print(f"report-methods: {spec.n_runs} runs ({len(base.methods)} methods x {len(base.scenarios)} maps), "
-          f"{args.runs} timed plans each")
+    print(
+        f"report-methods: {spec.n_runs} runs ({len(base.methods)} methods x {len(base.scenarios)} maps), "
+        f"{args.runs} timed plans each"
+    )
     ratios, overheads = [], []
     with tempfile.TemporaryDirectory() as tmp:
         for rep in range(args.repeat):
@@ -53,11 +60,15 @@ def main() -> None:
             overhead_ms = (per_run - plan) * 1e3
             ratios.append(ratio)
             overheads.append(overhead_ms)
-            print(f"repeat {rep}: 1 worker {r1.throughput_per_s:6.1f} runs/s, 2 workers {r2.throughput_per_s:6.1f} "
-                  f"runs/s, ratio {ratio:.2f}x; per run {per_run * 1e3:.1f} ms of which planning {plan * 1e3:.1f} ms "
-                  f"-> overhead {overhead_ms:.1f} ms")
-    print(f"median: ratio {statistics.median(ratios):.2f}x (goal >= 1.7x), "
-          f"overhead {statistics.median(overheads):.1f} ms per run (goal < 50 ms)")
+            print(
+                f"repeat {rep}: 1 worker {r1.throughput_per_s:6.1f} runs/s, 2 workers {r2.throughput_per_s:6.1f} "
+                f"runs/s, ratio {ratio:.2f}x; per run {per_run * 1e3:.1f} ms of which planning {plan * 1e3:.1f} ms "
+                f"-> overhead {overhead_ms:.1f} ms"
+            )
+    print(
+        f"median: ratio {statistics.median(ratios):.2f}x (goal >= 1.7x), "
+        f"overhead {statistics.median(overheads):.1f} ms per run (goal < 50 ms)"
+    )
 
 
 if __name__ == "__main__":

@@ -48,7 +48,9 @@ def test_plan_builtin_writes_csv_geojson_json(capsys, tmp_path):
 
 def test_plan_with_plot_and_option(capsys, tmp_path):
     png = tmp_path / "p.png"
-    code, stdout, err = run(capsys, "plan", "seed-field", "--plot", str(png), "-o", "heuristic_weight=3")
+    code, stdout, err = run(
+        capsys, "plan", "seed-field", "--plot", str(png), "-o", "heuristic_weight=3"
+    )
     assert code == 0, err
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
@@ -106,7 +108,9 @@ def test_bad_map_files_exit_2(capsys, tmp_path):
     code, _, err = run(capsys, "plan", str(empty), "--start", "0.5", "0.5", "--goal", "4", "4")
     assert code == 2
     assert_one_line_error(err, "empty.map")
-    code, _, err = run(capsys, "plan", str(tmp_path / "missing.npy"), "--start", "0", "0", "--goal", "1", "1")
+    code, _, err = run(
+        capsys, "plan", str(tmp_path / "missing.npy"), "--start", "0", "0", "--goal", "1", "1"
+    )
     assert code == 2
     assert_one_line_error(err, "missing.npy")
 
@@ -152,11 +156,15 @@ def test_console_script_entry_point_runs_in_a_new_process():
 
 def test_compare_md_csv_and_plot(capsys, tmp_path):
     png = tmp_path / "cmp.png"
-    code, out, err = run(capsys, "compare", "seed-field", "--methods", "astar", "--runs", "2", "--plot", str(png))
+    code, out, err = run(
+        capsys, "compare", "seed-field", "--methods", "astar", "--runs", "2", "--plot", str(png)
+    )
     assert code == 0, err
     assert out.startswith("| method | status |") and "| astar | exact |" in out
     assert png.exists()
-    code, out, err = run(capsys, "compare", "open-field", "--methods", "astar", "--runs", "1", "--table", "csv")
+    code, out, err = run(
+        capsys, "compare", "open-field", "--methods", "astar", "--runs", "1", "--table", "csv"
+    )
     assert code == 0, err
     rows = list(csv.DictReader(out.splitlines()))
     assert rows[0]["method"] == "astar" and float(rows[0]["length_m"]) > 0
@@ -189,8 +197,19 @@ def test_plot_with_expanded_cells(capsys, tmp_path):
 
 def test_drive_writes_log_and_plot(capsys, tmp_path):
     log, png = tmp_path / "d.jsonl", tmp_path / "d.png"
-    code, out, err = run(capsys, "drive", "seed-field-hidden", "--replanner", "local", "--seed", "1",
-                         "--log", str(log), "--plot", str(png))
+    code, out, err = run(
+        capsys,
+        "drive",
+        "seed-field-hidden",
+        "--replanner",
+        "local",
+        "--seed",
+        "1",
+        "--log",
+        str(log),
+        "--plot",
+        str(png),
+    )
     assert code == 0, err
     assert out.startswith("reached") and "collisions" in out
     assert log.stat().st_size > 0 and png.exists()

@@ -78,7 +78,18 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs
 def __getattr__(name: str) -> Any:
     module = _EXPORTS.get(name)
     if module is None:
-        if name in ("maps", "search", "scenarios", "path", "motion", "viz", "cli", "demo", "experiments", "drive"):
+        if name in (
+            "maps",
+            "search",
+            "scenarios",
+            "path",
+            "motion",
+            "viz",
+            "cli",
+            "demo",
+            "experiments",
+            "drive",
+        ):
             return import_module(f"terrapath.{name}")
         raise AttributeError(f"module 'terrapath' has no attribute {name!r}")
     value = getattr(import_module(module), name)

@@ -54,21 +54,35 @@ def _build_parser() -> _Parser:
     sub = p.add_subparsers(dest="command", parser_class=_Parser)
 
     def target_args(sp: argparse.ArgumentParser) -> None:
-        sp.add_argument("scenario", metavar="SCENARIO",
-                        help="built-in scenario name, scenario YAML, or map file (.map, .npy, .npz, ROS .yaml, .tif)")
+        sp.add_argument(
+            "scenario",
+            metavar="SCENARIO",
+            help="built-in scenario name, scenario YAML, or map file (.map, .npy, .npz, ROS .yaml, .tif)",
+        )
         sp.add_argument("--start", nargs=2, type=float, metavar=("X", "Y"), help="start in metres")
         sp.add_argument("--goal", nargs=2, type=float, metavar=("X", "Y"), help="goal in metres")
-        sp.add_argument("--heading", type=float, metavar="DEG", help="start heading, degrees CCW from east")
+        sp.add_argument(
+            "--heading", type=float, metavar="DEG", help="start heading, degrees CCW from east"
+        )
 
     sp = sub.add_parser("plan", help="plan one path")
     target_args(sp)
     sp.add_argument("--method", help="planning method (default: the scenario's, else astar)")
-    sp.add_argument("-o", "--option", action="append", default=[], metavar="KEY=VALUE",
-                    help="method option, e.g. -o heuristic_weight=2 (repeatable)")
+    sp.add_argument(
+        "-o",
+        "--option",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="method option, e.g. -o heuristic_weight=2 (repeatable)",
+    )
     sp.add_argument("--plot", metavar="PNG", help="write a plot of the map and path")
     sp.add_argument("--out", metavar="FILE", help="write the path (.csv, .geojson or .json)")
-    sp.add_argument("--show-expanded", action="store_true",
-                    help="with --plot: mark the expanded cells (astar; sets -o record_expanded=true)")
+    sp.add_argument(
+        "--show-expanded",
+        action="store_true",
+        help="with --plot: mark the expanded cells (astar; sets -o record_expanded=true)",
+    )
 
     ss = sub.add_parser("show", help="plot a scenario or map")
     target_args(ss)
@@ -78,20 +92,38 @@ def _build_parser() -> _Parser:
     target_args(sc)
     sc.add_argument("--methods", default="all", help="comma-separated methods (default: all)")
     sc.add_argument("--plot", metavar="PNG", help="write all paths overlaid on the map")
-    sc.add_argument("--table", choices=("md", "csv"), default="md", help="table format (default md)")
-    sc.add_argument("--runs", type=int, default=5, metavar="N", help="timed runs per method (median; default 5)")
+    sc.add_argument(
+        "--table", choices=("md", "csv"), default="md", help="table format (default md)"
+    )
+    sc.add_argument(
+        "--runs", type=int, default=5, metavar="N", help="timed runs per method (median; default 5)"
+    )
 
-    sv = sub.add_parser("drive", help="drive a scenario, discovering obstacles and re-planning on-line")
+    sv = sub.add_parser(
+        "drive", help="drive a scenario, discovering obstacles and re-planning on-line"
+    )
     sv.add_argument("scenario", metavar="SCENARIO", help="built-in scenario name or scenario YAML")
-    sv.add_argument("--replanner", choices=("incremental", "local", "full"),
-                    help="re-planner (default: the scenario's, else incremental)")
-    sv.add_argument("--seed", type=int, help="seed of the obstacle roulette (default: the scenario's, else 0)")
+    sv.add_argument(
+        "--replanner",
+        choices=("incremental", "local", "full"),
+        help="re-planner (default: the scenario's, else incremental)",
+    )
+    sv.add_argument(
+        "--seed", type=int, help="seed of the obstacle roulette (default: the scenario's, else 0)"
+    )
     sv.add_argument("--animate", metavar="GIF|MP4", help="write an animation of the drive")
     sv.add_argument("--log", metavar="JSONL", help="write the drive log as JSON lines")
     sv.add_argument("--plot", metavar="PNG", help="write the driven trajectory over the final map")
 
-    sd = sub.add_parser("demo", help="plan the embedded seed-field with every method; write plot and table")
-    sd.add_argument("--out", metavar="DIR", default="terrapath-demo", help="output folder (default: terrapath-demo)")
+    sd = sub.add_parser(
+        "demo", help="plan the embedded seed-field with every method; write plot and table"
+    )
+    sd.add_argument(
+        "--out",
+        metavar="DIR",
+        default="terrapath-demo",
+        help="output folder (default: terrapath-demo)",
+    )
 
     from terrapath.experiments.cli import add_sweep_parsers
 
@@ -109,7 +141,9 @@ def _target(args: argparse.Namespace) -> Any:
         scn = tp.load_scenario(name)
     else:
         if args.start is None or args.goal is None:
-            raise _UsageError(f"SCENARIO {name!r} is a map file: --start X Y and --goal X Y are required")
+            raise _UsageError(
+                f"SCENARIO {name!r} is a map file: --start X Y and --goal X Y are required"
+            )
         scn = from_map(tp.load_map(name), name=FsPath(name).name, start=args.start, goal=args.goal)
     changes: dict[str, Any] = {}
     if args.start is not None:
@@ -147,7 +181,9 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     if args.plot:
         from terrapath import viz
 
-        ax = viz.plot_scenario(scn, {res.method: res.path}, title=f"{scn.name}: {res.method} ({res.status.value})")
+        ax = viz.plot_scenario(
+            scn, {res.method: res.path}, title=f"{scn.name}: {res.method} ({res.status.value})"
+        )
         if "expanded_xy" in res.stats:
             viz.plot_expanded(res.stats["expanded_xy"], ax=ax)
             ax.legend(loc="best", fontsize=8, framealpha=0.85)
@@ -160,7 +196,9 @@ def _cmd_show(args: argparse.Namespace) -> int:
 
     scn = _target(args)
     viz.save_figure(viz.plot_scenario(scn), args.plot)
-    print(f"{scn.name}: {scn.grid.nx} x {scn.grid.ny} cells at {scn.grid.resolution:g} m -> {args.plot}")
+    print(
+        f"{scn.name}: {scn.grid.nx} x {scn.grid.ny} cells at {scn.grid.resolution:g} m -> {args.plot}"
+    )
     return EXIT_OK
 
 
@@ -175,7 +213,9 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     if args.plot:
         from terrapath import viz
 
-        ax = viz.plot_scenario(scn, {r.label: r.result.path for r in rows}, title=f"{scn.name}: methods compared")
+        ax = viz.plot_scenario(
+            scn, {r.label: r.result.path for r in rows}, title=f"{scn.name}: methods compared"
+        )
         viz.save_figure(ax, args.plot)
     return EXIT_OK if any(r.result.reached_goal for r in rows) else EXIT_NO_PATH
 
@@ -213,7 +253,9 @@ class _ProgressBar:
     def __init__(self, desc: str) -> None:
         from tqdm import tqdm
 
-        self._bar = tqdm(desc=desc, unit="sim s", leave=False, bar_format="{desc}: {n:.0f} sim s [{elapsed}]")
+        self._bar = tqdm(
+            desc=desc, unit="sim s", leave=False, bar_format="{desc}: {n:.0f} sim s [{elapsed}]"
+        )
 
     def update(self, sim_time_s: float) -> None:
         self._bar.n = sim_time_s

@@ -66,11 +66,15 @@ def parse_methods(text: str | Sequence[str] | None) -> list[str]:
         return available_methods()
     names = [m.strip() for m in (text.split(",") if isinstance(text, str) else text) if m.strip()]
     if not names:
-        raise InvalidParameter(f"--methods: expected a comma-separated list of methods, got {text!r}")
+        raise InvalidParameter(
+            f"--methods: expected a comma-separated list of methods, got {text!r}"
+        )
     known = available_methods()
     for m in names:
         if m not in known:
-            raise InvalidParameter(f"--methods: unknown method {m!r}; expected some of {', '.join(known)}")
+            raise InvalidParameter(
+                f"--methods: unknown method {m!r}; expected some of {', '.join(known)}"
+            )
     return names
 
 
@@ -139,7 +143,9 @@ def format_table(rows: Sequence[ComparisonRow], fmt: str = "md") -> str:
     """The comparison as a Markdown (``"md"``) or CSV (``"csv"``) table."""
     if fmt == "csv":
         buf = io.StringIO()
-        w = csv.DictWriter(buf, fieldnames=list(rows[0].as_dict()) if rows else ["method"], lineterminator="\n")
+        w = csv.DictWriter(
+            buf, fieldnames=list(rows[0].as_dict()) if rows else ["method"], lineterminator="\n"
+        )
         w.writeheader()
         for r in rows:
             w.writerow(r.as_dict())

@@ -67,9 +67,9 @@ def check_range(name: str, value: Any, lo: float, hi: float = math.inf) -> float
 
 def check_int_range(name: str, value: Any, lo: int, hi: int | None = None) -> int:
     """Return ``value`` as int, or raise if it is not an integer in ``[lo, hi]``."""
-    if isinstance(value, bool) or (not isinstance(value, (int,)) and not (
-        hasattr(value, "__index__")
-    )):
+    if isinstance(value, bool) or (
+        not isinstance(value, (int,)) and not (hasattr(value, "__index__"))
+    ):
         raise InvalidParameter(f"{name}: must be an integer, got {value!r}")
     i = int(value)
     if i < lo or (hi is not None and i > hi):
@@ -78,7 +78,9 @@ def check_int_range(name: str, value: Any, lo: int, hi: int | None = None) -> in
     return i
 
 
-def options_from(cls: type[T], options: T | Mapping[str, Any] | None, context: str, **kwargs: Any) -> T:
+def options_from(
+    cls: type[T], options: T | Mapping[str, Any] | None, context: str, **kwargs: Any
+) -> T:
     """Build a frozen options dataclass from an instance, a mapping and/or keyword overrides.
 
     Unknown keys raise :class:`InvalidParameter` naming the key, the context and the valid keys,
@@ -111,7 +113,15 @@ def check_search_limits(options: Any) -> None:
     >= 1 or None) and ``max_time_s`` (> 0 or None). Call it from ``__post_init__``.
     """
     if hasattr(options, "heuristic_weight"):
-        object.__setattr__(options, "heuristic_weight", check_range("heuristic_weight", options.heuristic_weight, 1.0))
+        object.__setattr__(
+            options,
+            "heuristic_weight",
+            check_range("heuristic_weight", options.heuristic_weight, 1.0),
+        )
     if options.max_expansions is not None:
-        object.__setattr__(options, "max_expansions", check_int_range("max_expansions", options.max_expansions, 1))
-    object.__setattr__(options, "max_time_s", check_optional_positive("max_time_s", options.max_time_s))
+        object.__setattr__(
+            options, "max_expansions", check_int_range("max_expansions", options.max_expansions, 1)
+        )
+    object.__setattr__(
+        options, "max_time_s", check_optional_positive("max_time_s", options.max_time_s)
+    )

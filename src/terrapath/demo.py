@@ -42,7 +42,9 @@ def demo_variants() -> list[tuple[str, str, dict[str, Any]]]:
     return out
 
 
-def run_demo(out_dir: str | FsPath = "terrapath-demo", *, runs: int = 5, animate: bool = True) -> DemoReport:
+def run_demo(
+    out_dir: str | FsPath = "terrapath-demo", *, runs: int = 5, animate: bool = True
+) -> DemoReport:
     """Plan ``seed-field`` with every method and drive ``seed-field-hidden``; write the results.
 
     Writes ``seed-field.png`` (every method's path), ``drive.png`` and ``drive.gif`` (the drive),
@@ -67,11 +69,16 @@ def run_demo(out_dir: str | FsPath = "terrapath-demo", *, runs: int = 5, animate
     rows = compare_methods(scn, demo_variants(), runs=runs)
     table = format_table(rows)
     plot = out / "seed-field.png"
-    ax = viz.plot_scenario(scn, {r.label: r.result.path for r in rows}, title="seed-field: every method")
+    ax = viz.plot_scenario(
+        scn, {r.label: r.result.path for r in rows}, title="seed-field: every method"
+    )
     viz.save_figure(ax, plot)
     hidden = load_scenario("seed-field-hidden")
     log = drive(hidden, "incremental", 0)
-    drive_files = [viz.save_figure(plot_drive(log, hidden), out / "drive.png"), log.save_jsonl(out / "drive.jsonl")]
+    drive_files = [
+        viz.save_figure(plot_drive(log, hidden), out / "drive.png"),
+        log.save_jsonl(out / "drive.jsonl"),
+    ]
     if animate:
         drive_files.append(animate_drive(log, hidden, out / "drive.gif"))
     summary = out / "summary.md"
@@ -82,5 +89,11 @@ def run_demo(out_dir: str | FsPath = "terrapath-demo", *, runs: int = 5, animate
         f"## Driving {hidden.name} (incremental re-planning)\n\n{log.summary()}\n",
         encoding="utf-8",
     )
-    return DemoReport(table=table, plot=plot, summary=summary, rows=rows, drive_summary=log.summary(),
-                      drive_files=tuple(drive_files))
+    return DemoReport(
+        table=table,
+        plot=plot,
+        summary=summary,
+        rows=rows,
+        drive_summary=log.summary(),
+        drive_files=tuple(drive_files),
+    )

@@ -18,7 +18,12 @@ def test_heap_pops_in_key_order_with_ties_to_larger_tie():
     rng = np.random.default_rng(0)
     keys, ties, items = heap_new(16)
     size = 0
-    entries = [(float(k), float(t), i) for i, (k, t) in enumerate(zip(rng.integers(0, 20, 300), rng.integers(0, 5, 300), strict=True))]
+    entries = [
+        (float(k), float(t), i)
+        for i, (k, t) in enumerate(
+            zip(rng.integers(0, 20, 300), rng.integers(0, 5, 300), strict=True)
+        )
+    ]
     for k, t, i in entries:
         if size == keys.shape[0]:
             keys, ties, items = heap_grow(keys, ties, items, size)
@@ -82,6 +87,8 @@ SCRIPT = textwrap.dedent(
 
 def test_kernels_run_without_jit():
     env = dict(os.environ, NUMBA_DISABLE_JIT="1")
-    out = subprocess.run([sys.executable, "-c", SCRIPT], env=env, capture_output=True, text=True, timeout=120)
+    out = subprocess.run(
+        [sys.executable, "-c", SCRIPT], env=env, capture_output=True, text=True, timeout=120
+    )
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.strip() == "ok"

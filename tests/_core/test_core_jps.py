@@ -48,7 +48,9 @@ def brute_table(free, W, H):
     t = np.zeros(H * W * 8, dtype=np.int64)
 
     def forced(q, d, perp):
-        return (free[q + perp] and not free[q + perp - d]) or (free[q - perp] and not free[q - perp - d])
+        return (free[q + perp] and not free[q + perp - d]) or (
+            free[q - perp] and not free[q - perp - d]
+        )
 
     def straight(c, k):
         d = DX[k] + DY[k] * W
@@ -93,7 +95,23 @@ def astar_cost(free, W, H, s, t):
     stamp[s], g[s], parent[s] = 2, 0.0, -1
     keys[0], ties[0], items[0] = 0.0, 0.0, s
     state = np.array([1, 0, s, 0], dtype=np.int64)
-    astar_search(hcost, mask, W, t, 1.0, g, parent, stamp, 2, keys, ties, items, state, np.array([np.inf]), 1 << 40)
+    astar_search(
+        hcost,
+        mask,
+        W,
+        t,
+        1.0,
+        g,
+        parent,
+        stamp,
+        2,
+        keys,
+        ties,
+        items,
+        state,
+        np.array([np.inf]),
+        1 << 40,
+    )
     return float(g[t]) if state[3] == 1 else math.inf
 
 
@@ -122,11 +140,28 @@ class Searcher:
         if self.L:
             lg = self.lm[t * self.L : (t + 1) * self.L].copy()
             lg[~np.isfinite(lg)] = np.nan
-        jps_plus_start(s, t, self.W, self.nodes, self.seen, self.tag, rk, rg, ri, rn, heads, state, fstate)
+        jps_plus_start(
+            s, t, self.W, self.nodes, self.seen, self.tag, rk, rg, ri, rn, heads, state, fstate
+        )
         while True:
             rk, rg, ri, rn = jps_plus_search(
-                self.free, self.table, self.W, t, self.nodes, self.seen, self.tag,
-                rk, rg, ri, rn, heads, state, fstate, limit, self.lm, lg,
+                self.free,
+                self.table,
+                self.W,
+                t,
+                self.nodes,
+                self.seen,
+                self.tag,
+                rk,
+                rg,
+                ri,
+                rn,
+                heads,
+                state,
+                fstate,
+                limit,
+                self.lm,
+                lg,
             )
             if state[3] != 3:  # LIMIT: resume, as the adapter does between time checks
                 break
@@ -202,8 +237,14 @@ def test_jps_plus_cost_equals_astar_on_random_maps():
         for s, t in queries:
             s, t = int(s), int(t)
             ref = astar_cost(free, W, H, s, t)
-            cost, path = search(s, t, limit=int(rng.integers(1, 4)) if rng.random() < 0.2 else 1 << 40)
-            assert cost == pytest.approx(ref, abs=1e-9) or (math.isinf(ref) and math.isinf(cost)), (trial, s, t)
+            cost, path = search(
+                s, t, limit=int(rng.integers(1, 4)) if rng.random() < 0.2 else 1 << 40
+            )
+            assert cost == pytest.approx(ref, abs=1e-9) or (math.isinf(ref) and math.isinf(cost)), (
+                trial,
+                s,
+                t,
+            )
             if path is not None:
                 n_found += 1
                 check_path(free, W, path, s, t, cost)
@@ -219,8 +260,13 @@ def test_jps_plus_long_runs_and_landmarks_on_a_larger_map():
     free, W, H = padded(~occ)
     search = Searcher(free, W, H, landmarks=4)
     cells = np.flatnonzero(free)
-    corners = [int(c) for c in (cells[0], cells[-1], cells[cells % W == 1][-1], cells[cells % W == W - 2][0])]
-    queries = [(a, b) for a in corners for b in corners] + [tuple(rng.choice(cells, 2)) for _ in range(10)]
+    corners = [
+        int(c)
+        for c in (cells[0], cells[-1], cells[cells % W == 1][-1], cells[cells % W == W - 2][0])
+    ]
+    queries = [(a, b) for a in corners for b in corners] + [
+        tuple(rng.choice(cells, 2)) for _ in range(10)
+    ]
     for s, t in queries:
         s, t = int(s), int(t)
         cost, path = search(s, t)
@@ -300,7 +346,9 @@ SCRIPT = textwrap.dedent(
 
 def test_jps_plus_kernels_run_without_jit():
     env = dict(os.environ, NUMBA_DISABLE_JIT="1")
-    out = subprocess.run([sys.executable, "-c", SCRIPT], env=env, capture_output=True, text=True, timeout=120)
+    out = subprocess.run(
+        [sys.executable, "-c", SCRIPT], env=env, capture_output=True, text=True, timeout=120
+    )
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.strip() == "ok"
 
@@ -327,7 +375,9 @@ def test_adapter_switches_to_jps_plus_and_stays_exact():
             assert res.status is ref.status
             if ref.path is not None:
                 assert res.cost == pytest.approx(ref.cost, rel=1e-12)
-                assert res.path.xy[0] == pytest.approx(ref.path.xy[0]) and res.path.xy[-1] == pytest.approx(ref.path.xy[-1])
+                assert res.path.xy[0] == pytest.approx(ref.path.xy[0]) and res.path.xy[
+                    -1
+                ] == pytest.approx(ref.path.xy[-1])
     # Ski rental: once enough time went into searching the map, the next query builds and uses JPS+.
     ref = plan_astar(fresh, *queries[0], AStarOptions(jump_points="never"))
     workspace(fresh).jps.spent_s = 1e9
@@ -338,5 +388,7 @@ def test_adapter_switches_to_jps_plus_and_stays_exact():
     # weighted search scans online.
     res = plan_astar(prepared, *queries[0], AStarOptions(max_expansions=5))
     assert res.status is Status.TIMEOUT and res.expansions == 5 and res.stats["jps_plus"]
-    res = plan_astar(prepared, *queries[0], AStarOptions(heuristic_weight=1.5, jump_points="always"))
+    res = plan_astar(
+        prepared, *queries[0], AStarOptions(heuristic_weight=1.5, jump_points="always")
+    )
     assert res.status is Status.APPROXIMATE and not res.stats["jps_plus"]

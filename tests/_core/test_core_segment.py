@@ -82,7 +82,9 @@ def test_blocked_or_off_map(seg):
 def test_edge_between_two_lethal_cells_is_blocked():
     c = grid([[INF, INF], [1, 1]])
     assert segment_cost(c, 0.0, 1.5, 0.0, 1.5) == INF  # a point on the west border of a lethal cell
-    assert segment_cost(c, 1.0, 1.2, 1.0, 1.8) == INF  # inside the edge between the two lethal cells
+    assert (
+        segment_cost(c, 1.0, 1.2, 1.0, 1.8) == INF
+    )  # inside the edge between the two lethal cells
     assert segment_cost(c, 0.0, 1.0, 2.0, 1.0) == 2.0  # along their southern edge: free side counts
     assert segment_cost(c, 0.0, 2.0, 2.0, 2.0) == INF  # along the north border of lethal cells
     assert segment_cost(c, 0.0, 1.2, 0.0, 1.8) == INF  # along the west border of a lethal cell
@@ -143,10 +145,12 @@ def test_polyline_vertex_on_pinch_corner():
 def test_polyline_vertex_on_mirrored_pinch_corner():
     mirrored = grid([[3, INF], [INF, 2]])  # SW (0, 0) and NE (1, 1) lethal
     assert polyline_cost(mirrored, np.array([0.0, 1.0, 2.0]), np.array([2.0, 1.0, 0.0])) == INF
-    assert polyline_cost(mirrored, np.array([0.0, 1.0, 0.5]), np.array([2.0, 1.0, 2.0])) == pytest.approx(
-        3 * (SQ2 + math.hypot(0.5, 1.0))
-    )
-    assert polyline_cost(mirrored, np.array([2.0, 1.0, 1.0]), np.array([1.0, 1.0, 0.0])) == pytest.approx(4.0)
+    assert polyline_cost(
+        mirrored, np.array([0.0, 1.0, 0.5]), np.array([2.0, 1.0, 2.0])
+    ) == pytest.approx(3 * (SQ2 + math.hypot(0.5, 1.0)))
+    assert polyline_cost(
+        mirrored, np.array([2.0, 1.0, 1.0]), np.array([1.0, 1.0, 0.0])
+    ) == pytest.approx(4.0)
     assert polyline_cost(mirrored, np.array([2.0, 1.0, 0.0]), np.array([1.0, 1.0, 1.0])) == INF
 
 
@@ -156,7 +160,9 @@ def test_corner_with_one_lethal_cell_is_not_blocking():
     assert segment_cost(c, 0.0, 2.0, 2.0, 0.0) == INF  # continues into the lethal cell
     c = grid([[1, INF], [1, 1]])  # only (1, 1) lethal
     assert segment_cost(c, 0.0, 2.0, 2.0, 0.0) == pytest.approx(2 * SQ2)
-    assert polyline_cost(c, np.array([0.0, 1.0, 2.0]), np.array([2.0, 1.0, 0.0])) == pytest.approx(2 * SQ2)
+    assert polyline_cost(c, np.array([0.0, 1.0, 2.0]), np.array([2.0, 1.0, 0.0])) == pytest.approx(
+        2 * SQ2
+    )
 
 
 def test_near_integer_coordinates_snap():
@@ -267,7 +273,9 @@ def test_splitting_a_segment_keeps_its_cost(case, s):
         def lethal(i, j):
             return not (0 <= i < c.shape[1] and 0 <= j < c.shape[0]) or math.isinf(c[j, i])
 
-        pinch = (lethal(kx - 1, ky - 1) and lethal(kx, ky)) or (lethal(kx - 1, ky) and lethal(kx, ky - 1))
+        pinch = (lethal(kx - 1, ky - 1) and lethal(kx, ky)) or (
+            lethal(kx - 1, ky) and lethal(kx, ky - 1)
+        )
     if pinch:
         assert whole == INF
     else:
@@ -315,6 +323,8 @@ def test_kernels_run_without_jit():
         """
     )
     env = dict(os.environ, NUMBA_DISABLE_JIT="1")
-    res = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=120)
+    res = subprocess.run(
+        [sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=120
+    )
     assert res.returncode == 0, res.stderr
     assert res.stdout.strip() == "ok"

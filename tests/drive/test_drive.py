@@ -37,8 +37,11 @@ def _body_hits(log, scn) -> int:
     lethal = np.array(scn.grid.lethal)
     for ob in scn.hidden_obstacles:
         lethal |= ob.rasterize(scn.grid)
-    arrivals = sorted((e["time"], RectangleObstacle(tuple(e["center"]), e["size_m"], 1.0))
-                      for e in log.events if e["kind"] == "roulette")
+    arrivals = sorted(
+        (e["time"], RectangleObstacle(tuple(e["center"]), e["size_m"], 1.0))
+        for e in log.events
+        if e["kind"] == "roulette"
+    )
     hits, k = 0, 0
     grid = scn.grid.with_cost(np.where(lethal, np.inf, 1.0))
     for t, pose in zip(log.times, log.poses, strict=True):
@@ -60,8 +63,14 @@ def test_seeded_drives_never_collide(hidden_field, replanner):
     every logged pose against the obstacles present then). TERRAPATH_FULL=1 runs the 200 drives
     of the issue."""
     for seed in range(N_DRIVES):
-        log = drive(hidden_field, replanner=replanner, seed=seed, threaded=False,
-                    roulette={"chance": 100}, max_time_s=300)
+        log = drive(
+            hidden_field,
+            replanner=replanner,
+            seed=seed,
+            threaded=False,
+            roulette={"chance": 100},
+            max_time_s=300,
+        )
         assert log.collisions == 0, (seed, log.reason)
         assert log.outcome in ("reached", "unreachable"), (seed, log.outcome, log.reason)
         if log.outcome == "unreachable":
@@ -78,7 +87,9 @@ def test_builtin_hidden_scenario_all_replanners():
         assert log.outcome == "reached" and log.collisions == 0, (rp, log.reason)
         assert len(log.replans) > 0 and all(r.reason for r in log.replans)
         assert log.distance_m > 110.0 and log.drive_time_s < 120.0
-        assert log.times.shape == log.speeds.shape == log.steering.shape == log.cross_track_error.shape
+        assert (
+            log.times.shape == log.speeds.shape == log.steering.shape == log.cross_track_error.shape
+        )
         assert log.poses.shape == (len(log.times), 3)
         assert np.abs(log.steering).max() <= scn.vehicle.max_steer_rad + 1e-12
         # the true map holds the hidden obstacles; the scenario's map does not
@@ -89,7 +100,9 @@ def test_deterministic_without_threads(hidden_field):
     a = drive(hidden_field, replanner="local", seed=5, threaded=False, roulette={"chance": 80})
     b = drive(hidden_field, replanner="local", seed=5, threaded=False, roulette={"chance": 80})
     np.testing.assert_array_equal(a.poses, b.poses)
-    assert [e for e in a.events if e["kind"] == "roulette"] == [e for e in b.events if e["kind"] == "roulette"]
+    assert [e for e in a.events if e["kind"] == "roulette"] == [
+        e for e in b.events if e["kind"] == "roulette"
+    ]
 
 
 def test_threaded_measured_latency(hidden_field):
@@ -103,7 +116,8 @@ def test_threaded_measured_latency(hidden_field):
 def _corridor(**extra):
     d = {
         "map": {"size_m": [70, 24], "terrain": {"uniform": 1.0}},
-        "start": {"x": 5.5, "y": 12.5, "heading_deg": 0}, "goal": {"x": 64.5, "y": 12.5},
+        "start": {"x": 5.5, "y": 12.5, "heading_deg": 0},
+        "goal": {"x": 64.5, "y": 12.5},
     }
     d.update(extra)
     return scenario_from_dict(d)
@@ -119,8 +133,16 @@ def test_hidden_obstacle_on_the_goal_is_unreachable():
 
 
 def test_walled_off_goal_is_unreachable_with_a_reason():
-    scn = _corridor(hidden_obstacles=[{"shape": "line", "center": [40.0, 12.0], "half_length": 12.5,
-                                       "orientation": "vertical"}])
+    scn = _corridor(
+        hidden_obstacles=[
+            {
+                "shape": "line",
+                "center": [40.0, 12.0],
+                "half_length": 12.5,
+                "orientation": "vertical",
+            }
+        ]
+    )
     for rp in REPLANNERS:
         log = drive(scn, replanner=rp, threaded=False)
         assert log.outcome == "unreachable" and log.reason, rp
@@ -156,8 +178,11 @@ def test_off_course_triggers_a_replan_from_the_current_pose():
 
 def test_moving_obstacle_leaves_no_wall_and_the_vehicle_crosses_its_track():
     # An animal crosses the whole corridor (bottom to top) ahead of the vehicle.
-    scn = _corridor(moving_obstacles=[{"shape": "circle", "center": [28.0, -1.0], "radius": 1.0,
-                                       "velocity_mps": [0.0, 1.6]}])
+    scn = _corridor(
+        moving_obstacles=[
+            {"shape": "circle", "center": [28.0, -1.0], "radius": 1.0, "velocity_mps": [0.0, 1.6]}
+        ]
+    )
     for rp in REPLANNERS:
         log = drive(scn, replanner=rp, threaded=False)
         assert log.outcome == "reached" and log.collisions == 0, (rp, log.reason)
@@ -183,7 +208,9 @@ def test_jsonl_round_trip(tmp_path, hidden_field):
         np.testing.assert_array_equal(getattr(back, name), getattr(log, name))
     assert back.replans == log.replans and back.events == log.events
     assert back.true_grid == log.true_grid
-    assert len(back.paths) == len(log.paths) and all(np.array_equal(a[1], b[1]) for a, b in zip(back.paths, log.paths, strict=False))
+    assert len(back.paths) == len(log.paths) and all(
+        np.array_equal(a[1], b[1]) for a, b in zip(back.paths, log.paths, strict=False)
+    )
     assert len(back.map_changes) == len(log.map_changes)
     for (ta, ca, ka), (tb, cb, kb) in zip(back.map_changes, log.map_changes, strict=False):
         assert ta == tb and np.array_equal(ca, cb) and np.array_equal(ka, kb)
@@ -216,7 +243,14 @@ def test_bad_options_name_the_field(kwargs, field):
 
 
 def test_drive_section_of_a_scenario():
-    scn = _corridor(drive={"replanner": "full", "dt_s": 0.2, "sensor": {"range_m": 8}, "roulette": {"chance": 50}})
+    scn = _corridor(
+        drive={
+            "replanner": "full",
+            "dt_s": 0.2,
+            "sensor": {"range_m": 8},
+            "roulette": {"chance": 50},
+        }
+    )
     log = drive(scn, threaded=False)
     assert log.replanner == "full" and log.options["drive"]["dt_s"] == 0.2
     assert log.options["sensor"]["range_m"] == 8.0 and log.options["roulette"]["chance"] == 50
@@ -247,7 +281,9 @@ def test_animation_and_plot(tmp_path, hidden_field):
     pytest.importorskip("PIL")
     from terrapath.viz.animate import animate_drive, plot_drive
 
-    log = drive(load_scenario("seed-field-hidden"), replanner="local", threaded=False, max_time_s=20.0)
+    log = drive(
+        load_scenario("seed-field-hidden"), replanner="local", threaded=False, max_time_s=20.0
+    )
     out = animate_drive(log, load_scenario("seed-field-hidden"), tmp_path / "d.gif", max_frames=12)
     from PIL import Image
 
@@ -262,10 +298,15 @@ def test_animation_and_plot(tmp_path, hidden_field):
 
 def test_obstacle_on_driven_part_is_ignored():
     """An obstacle that crosses the path behind the vehicle is seen but triggers no re-plan."""
-    scn = _corridor(moving_obstacles=[{"shape": "circle", "center": [10.0, -2.0], "radius": 1.0,
-                                       "velocity_mps": [0.0, 1.5]}])
+    scn = _corridor(
+        moving_obstacles=[
+            {"shape": "circle", "center": [10.0, -2.0], "radius": 1.0, "velocity_mps": [0.0, 1.5]}
+        ]
+    )
     log = drive(scn, replanner="local", threaded=False, sensor={"fov_deg": 360, "range_m": 40})
     seen_behind = [t for t, cells, costs in log.map_changes if np.isinf(costs).any()]
     assert seen_behind  # the sensor did report it
     assert log.outcome == "reached" and not log.replans
-    assert RectangleObstacle((10.0, 12.5), 0.4).rasterize(log.true_grid).any()  # it crossed the path
+    assert (
+        RectangleObstacle((10.0, 12.5), 0.4).rasterize(log.true_grid).any()
+    )  # it crossed the path

@@ -16,10 +16,13 @@ from terrapath.scenarios import scenario_from_dict
 
 
 def _scenario(w=80, h=30):
-    return scenario_from_dict({
-        "map": {"size_m": [w, h], "terrain": {"uniform": 1.0}},
-        "start": {"x": 2.5, "y": 15.5}, "goal": {"x": w - 2.5, "y": 15.5},
-    })
+    return scenario_from_dict(
+        {
+            "map": {"size_m": [w, h], "terrain": {"uniform": 1.0}},
+            "start": {"x": 2.5, "y": 15.5},
+            "goal": {"x": w - 2.5, "y": 15.5},
+        }
+    )
 
 
 def _with_obstacle(pm: PlanningMap, ob) -> None:
@@ -69,7 +72,9 @@ def _local_setup(ob, buffer_nodes=5, goal_nodes=15):
 
 def _job(pm, path, s_vehicle=0.0):
     pose = (*path.point_at(s_vehicle), 0.0)
-    blocked = find_blocked(path, s_vehicle, pm.lethal, pm.geometry, np.isinf(pm.known), pose[:2], 1.77)
+    blocked = find_blocked(
+        path, s_vehicle, pm.lethal, pm.geometry, np.isinf(pm.known), pose[:2], 1.77
+    )
     return ReplanJob("blocked", pose, path, s_vehicle, blocked, pm.snapshot())
 
 
@@ -95,7 +100,9 @@ def test_local_replan_splices_with_a_five_node_buffer():
 
 
 def test_local_replan_goes_to_the_goal_when_the_exit_is_near_it():
-    scn, pm, lp, path = _local_setup(RectangleObstacle((66.0, 15.5), 2.0))  # exit ~68 m: < 15 nodes from 77.5
+    scn, pm, lp, path = _local_setup(
+        RectangleObstacle((66.0, 15.5), 2.0)
+    )  # exit ~68 m: < 15 nodes from 77.5
     job = _job(pm, path, s_vehicle=30.0)
     a, b = lp.section(job)
     assert b is None
@@ -116,7 +123,9 @@ def test_a_replanned_section_can_be_replanned_again():
     assert job.blocked is not None
     second = lp.replan(job).xy
     assert np.isfinite(path_cost(pm.grid(), second[1:]))
-    assert np.allclose(second[second[:, 0] < 20.0][:, 1], 15.5)  # the start of the path is untouched
+    assert np.allclose(
+        second[second[:, 0] < 20.0][:, 1], 15.5
+    )  # the start of the path is untouched
 
 
 def test_local_replan_starts_at_the_vehicle_inside_the_buffer():

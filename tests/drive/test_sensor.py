@@ -41,7 +41,9 @@ def test_visible_cells_are_inside_the_cone():
     ix, iy = s.visible_cells(pose)
     c = GRID.cells_to_world(ix, iy)
     d = np.hypot(c[:, 0] - pose[0], c[:, 1] - pose[1])
-    off = np.abs((np.arctan2(c[:, 1] - pose[1], c[:, 0] - pose[0]) - pose[2] + np.pi) % (2 * np.pi) - np.pi)
+    off = np.abs(
+        (np.arctan2(c[:, 1] - pose[1], c[:, 0] - pose[0]) - pose[2] + np.pi) % (2 * np.pi) - np.pi
+    )
     assert d.max() <= 7.0 and off.max() <= math.radians(45) + 1e-12
     assert len(ix) > 0.8 * (math.pi * 49 / 4)  # about a quarter disc of cells
 
@@ -76,7 +78,10 @@ def test_roulette_is_seeded_and_respects_chance():
     assert a == b and a != c
     hits = [x for x in a if x is not None]
     assert 30 < len(hits) < 90  # ~ 300 / 5
-    for (x, y), size in hits:  # on the path ahead, between 8 m from the vehicle and 8 m from the end
+    for (
+        x,
+        y,
+    ), size in hits:  # on the path ahead, between 8 m from the vehicle and 8 m from the end
         assert y == pytest.approx(20.0) and 9.0 - 1e-9 <= x <= 31.0 + 1e-9
         assert 1.0 <= size <= 3.0
     none = Roulette(RouletteOptions(), 0)  # chance None: off
@@ -110,11 +115,15 @@ def test_moving_obstacle_leaves_no_wall():
 
 
 def test_moving_obstacle_waypoints():
-    m = MovingObstacle(EllipseObstacle((0.0, 0.0), 1.0), waypoints=((10.0, 0.0), (10.0, 10.0)), speed_mps=2.0)
+    m = MovingObstacle(
+        EllipseObstacle((0.0, 0.0), 1.0), waypoints=((10.0, 0.0), (10.0, 10.0)), speed_mps=2.0
+    )
     assert m.anchor_at(2.5) == pytest.approx((5.0, 0.0))
     assert m.anchor_at(7.5) == pytest.approx((10.0, 5.0))
     assert m.anchor_at(100.0) == pytest.approx((10.0, 10.0))  # stops at the end
-    loop = MovingObstacle(EllipseObstacle((0.0, 0.0), 1.0), waypoints=((10.0, 0.0),), speed_mps=1.0, loop=True)
+    loop = MovingObstacle(
+        EllipseObstacle((0.0, 0.0), 1.0), waypoints=((10.0, 0.0),), speed_mps=1.0, loop=True
+    )
     assert loop.anchor_at(15.0) == pytest.approx((5.0, 0.0))  # on the way back
     assert loop.at(15.0).center == pytest.approx((5.0, 0.0))
     with pytest.raises(InvalidParameter, match="velocity_mps or waypoints"):

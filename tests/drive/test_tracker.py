@@ -62,8 +62,13 @@ def test_report_lookahead_in_metres():
 
 
 def test_steering_saturates_at_the_lock():
-    steer, kappa = pure_pursuit_steer((0.0, 0.0, 0.0), (1.0, 1.0), CAR.wheelbase_m, CAR.max_steer_rad)
-    assert steer == pytest.approx(CAR.max_steer_rad) and kappa > math.tan(CAR.max_steer_rad) / CAR.wheelbase_m
+    steer, kappa = pure_pursuit_steer(
+        (0.0, 0.0, 0.0), (1.0, 1.0), CAR.wheelbase_m, CAR.max_steer_rad
+    )
+    assert (
+        steer == pytest.approx(CAR.max_steer_rad)
+        and kappa > math.tan(CAR.max_steer_rad) / CAR.wheelbase_m
+    )
     steer, _ = pure_pursuit_steer((0.0, 0.0, 0.0), (-1.0, -1.0), CAR.wheelbase_m, CAR.max_steer_rad)
     assert steer == pytest.approx(-CAR.max_steer_rad)
     # every controller saturates: a path behind the vehicle

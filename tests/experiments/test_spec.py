@@ -15,7 +15,11 @@ from terrapath.experiments.sweep import expand
 from terrapath.scenarios import scenario_from_dict
 from terrapath.search.planner import METHODS
 
-BASE = {"scenarios": ["open-field"], "methods": ["astar"], "params": {"heuristic_weight": {"values": [1, 2]}}}
+BASE = {
+    "scenarios": ["open-field"],
+    "methods": ["astar"],
+    "params": {"heuristic_weight": {"values": [1, 2]}},
+}
 
 
 def _spec(**changes):
@@ -51,15 +55,39 @@ def test_report_study_ranges_follow_the_report():
 @pytest.mark.parametrize(
     ("changes", "path", "text"),
     [
-        ({"params": {"heuristic_weight": {"values": []}}}, "params.heuristic_weight.values", "must not be empty"),
-        ({"params": {"heuristic_wieght": {"values": [1]}}}, "params.heuristic_wieght", "unknown parameter"),
+        (
+            {"params": {"heuristic_weight": {"values": []}}},
+            "params.heuristic_weight.values",
+            "must not be empty",
+        ),
+        (
+            {"params": {"heuristic_wieght": {"values": [1]}}},
+            "params.heuristic_wieght",
+            "unknown parameter",
+        ),
         ({"methods": ["astar", "a-star"]}, "methods[1]", "unknown method 'a-star'"),
-        ({"scenarios": ["open-field", "no-such-field"]}, "scenarios[1]", "unknown scenario 'no-such-field'"),
-        ({"measure": {"repeats": 3}}, "measure.repeats", "unknown key; expected one of runs, drive"),
+        (
+            {"scenarios": ["open-field", "no-such-field"]},
+            "scenarios[1]",
+            "unknown scenario 'no-such-field'",
+        ),
+        (
+            {"measure": {"repeats": 3}},
+            "measure.repeats",
+            "unknown key; expected one of runs, drive",
+        ),
         ({"colour": "red"}, "colour", "unknown key"),
-        ({"params": {"heuristic_weight": {"values": [1, -2]}}}, "params.heuristic_weight.values[1]", "heuristic_weight"),
+        (
+            {"params": {"heuristic_weight": {"values": [1, -2]}}},
+            "params.heuristic_weight.values[1]",
+            "heuristic_weight",
+        ),
         ({"params": {"delta": {"values": [4]}}}, "params.delta", "unknown parameter 'delta'"),
-        ({"methods": ["steering-lattice", "astar"], "params": {"delta": [4]}}, "params.delta", "method 'astar'"),
+        (
+            {"methods": ["steering-lattice", "astar"], "params": {"delta": [4]}},
+            "params.delta",
+            "method 'astar'",
+        ),
         ({"params": {"resolution_m": [0.0]}}, "params.resolution_m[0]", "must be > 0"),
         ({"params": {"replanner": ["sideways"]}}, "params.replanner[0]", "replanner"),
         ({"fixed": {"max_steer_deg": 95.0}}, "fixed.max_steer_deg[0]", "< 90"),
@@ -98,14 +126,21 @@ def test_bad_workers_and_scheduler_values():
 
 
 def test_aliases_and_kinds_expand_to_the_right_options():
-    spec = spec_from_dict({"scenarios": ["open-field"], "methods": ["steering-lattice"],
-                           "params": {"steering_weight": [15], "resolution_m": [1.0], "replanner": ["local"]}})
+    spec = spec_from_dict(
+        {
+            "scenarios": ["open-field"],
+            "methods": ["steering-lattice"],
+            "params": {"steering_weight": [15], "resolution_m": [1.0], "replanner": ["local"]},
+        }
+    )
     assert spec.drive  # a drive parameter turns driving on
     (run,) = expand(spec)
     from terrapath.experiments.spec import split_params
 
     parts = split_params(run.params, ["steering-lattice"])
-    assert parts["planner"]["turn_penalty_per_rad"] == pytest.approx(180.0 / (np.pi * 15))  # report eq. 9
+    assert parts["planner"]["turn_penalty_per_rad"] == pytest.approx(
+        180.0 / (np.pi * 15)
+    )  # report eq. 9
     assert parts["map"] == {"resolution_m": 1.0}
     assert parts["drive"] == {"replanner": "local"}
 
@@ -116,7 +151,13 @@ def test_random_fields_reproducible_free_and_connected():
     assert a != random_field_dicts(3, 12)
     for data in a:
         assert len(data["obstacles"]) == 12
-        assert {o["shape"] for o in data["obstacles"]} <= {"circle", "ellipse", "rectangle", "line", "point"}
+        assert {o["shape"] for o in data["obstacles"]} <= {
+            "circle",
+            "ellipse",
+            "rectangle",
+            "line",
+            "point",
+        }
         assert data["map"]["size_m"] == [100.0, 100.0]
         scn = scenario_from_dict(data)
         assert scn.start == (10.0, 10.0) and scn.goal == (90.0, 90.0)

@@ -54,12 +54,22 @@ def test_pool_and_dask_local_cluster_give_identical_tables(tmp_path):
 
 
 def test_failed_run_is_a_row_not_fatal(tmp_path):
-    spec = spec_from_dict({"scenarios": ["open-field"], "methods": ["astar"],
-                           "params": {"resolution_m": [1.0, 3.0]}, "measure": {"runs": 1}})
+    spec = spec_from_dict(
+        {
+            "scenarios": ["open-field"],
+            "methods": ["astar"],
+            "params": {"resolution_m": [1.0, 3.0]},
+            "measure": {"runs": 1},
+        }
+    )
     res = run_sweep(spec, tmp_path / "out", workers=1)
     ok, bad = res.rows
     assert ok["status"] == "ok" and ok["length_m"] > 0
-    assert bad["status"] == "error" and "resolution_m" in bad["error"] and "ScenarioError" in bad["error"]
+    assert (
+        bad["status"] == "error"
+        and "resolution_m" in bad["error"]
+        and "ScenarioError" in bad["error"]
+    )
     assert "Failed runs" in res.summary
 
 
@@ -91,7 +101,10 @@ def test_journal_drops_a_line_cut_short_by_a_kill(tmp_path):
     assert list(j.read()) == ["00000-a"]
     with j:
         j.append({"run_id": "00001-b", "x": 2})
-    assert [json.loads(line)["run_id"] for line in path.read_text().splitlines()] == ["00000-a", "00001-b"]
+    assert [json.loads(line)["run_id"] for line in path.read_text().splitlines()] == [
+        "00000-a",
+        "00001-b",
+    ]
 
 
 SLOW = {
@@ -114,8 +127,12 @@ def _start(tmp_path, workers):
     spec = tmp_path / "slow.yaml"
     spec.write_text(yaml.safe_dump(SLOW))
     out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-c", _CHILD, str(spec), str(out), str(workers)],
-                            start_new_session=True, stdout=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-c", _CHILD, str(spec), str(out), str(workers)],
+        start_new_session=True,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
     return spec, out, proc
 
 
@@ -158,8 +175,16 @@ def test_killed_worker_is_survived_without_duplicates(tmp_path):
         # Pool workers are forked by the pool's forkserver (spawned children where there is none).
         kids = psutil.Process(proc.pid).children()
         servers = [p for p in kids if "forkserver" in " ".join(p.cmdline())]
-        workers = servers[0].children() if servers else [
-            p for p in kids if "spawn_main" in " ".join(p.cmdline()) and "resource_tracker" not in " ".join(p.cmdline())]
+        workers = (
+            servers[0].children()
+            if servers
+            else [
+                p
+                for p in kids
+                if "spawn_main" in " ".join(p.cmdline())
+                and "resource_tracker" not in " ".join(p.cmdline())
+            ]
+        )
         assert workers, "no pool worker found"
         assert proc.poll() is None
         workers[0].kill()

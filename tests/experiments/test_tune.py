@@ -25,7 +25,9 @@ def test_tune_picks_the_least_drive_time_of_independent_drives():
     base = load_scenario("seed-field")
     times = []
     for v in VALUES:
-        scn = dataclasses.replace(base, planner=PlannerConfig("steering-lattice", {"turn_penalty_per_rad": v}))
+        scn = dataclasses.replace(
+            base, planner=PlannerConfig("steering-lattice", {"turn_penalty_per_rad": v})
+        )
         log = drive(scn, "full", seed=0, threaded=False)  # tune drives car-like methods with "full"
         assert log.outcome == "reached"
         times.append(log.drive_time_s)
@@ -63,7 +65,12 @@ def _parse(argv):
 
 def test_cli_sweep_prints_the_table_and_writes_files(tmp_path, capsys):
     out = tmp_path / "m"
-    assert cmd_sweep(_parse(["sweep", "report-methods", "--quick", "--workers", "1", "--out", str(out)])) == 0
+    assert (
+        cmd_sweep(
+            _parse(["sweep", "report-methods", "--quick", "--workers", "1", "--out", str(out)])
+        )
+        == 0
+    )
     text = capsys.readouterr().out
     for m in ("astar", "theta-star", "field-dstar", "steering-lattice", "hybrid-astar"):
         assert f"| {m} |" in text
@@ -72,9 +79,25 @@ def test_cli_sweep_prints_the_table_and_writes_files(tmp_path, capsys):
 
 
 def test_cli_tune_and_bad_scheduler(tmp_path, capsys):
-    assert cmd_tune(_parse(["tune", "open-field", "--param", "turn_penalty", "--values", "0.5,4"])) == 0
+    assert (
+        cmd_tune(_parse(["tune", "open-field", "--param", "turn_penalty", "--values", "0.5,4"]))
+        == 0
+    )
     assert "best turn_penalty =" in capsys.readouterr().out
     pytest.importorskip("dask.distributed")
     with pytest.raises(InvalidParameter, match=r"tcp://127\.0\.0\.1:9"):
-        cmd_sweep(_parse(["sweep", "report-delta", "--quick", "--scheduler", "tcp://127.0.0.1:9",
-                          "--connect-timeout", "1", "--out", str(tmp_path / "d")]))
+        cmd_sweep(
+            _parse(
+                [
+                    "sweep",
+                    "report-delta",
+                    "--quick",
+                    "--scheduler",
+                    "tcp://127.0.0.1:9",
+                    "--connect-timeout",
+                    "1",
+                    "--out",
+                    str(tmp_path / "d"),
+                ]
+            )
+        )

@@ -29,8 +29,12 @@ def brute_clearance_cells(lethal: np.ndarray) -> np.ndarray:
         return np.full(lethal.shape, np.inf)
     py, px = np.mgrid[0:ny, 0:nx] + 0.5
     # Per axis: how far the centre lies outside the square's [q, q + 1] interval.
-    dx = np.maximum(np.maximum(qx[None, None, :] - px[..., None], px[..., None] - (qx + 1)[None, None, :]), 0.0)
-    dy = np.maximum(np.maximum(qy[None, None, :] - py[..., None], py[..., None] - (qy + 1)[None, None, :]), 0.0)
+    dx = np.maximum(
+        np.maximum(qx[None, None, :] - px[..., None], px[..., None] - (qx + 1)[None, None, :]), 0.0
+    )
+    dy = np.maximum(
+        np.maximum(qy[None, None, :] - py[..., None], py[..., None] - (qy + 1)[None, None, :]), 0.0
+    )
     return np.hypot(dx, dy).min(axis=-1)
 
 
@@ -45,7 +49,9 @@ masks = st.integers(1, 14).flatmap(
 
 @settings(max_examples=40, deadline=None)
 @given(lethal=masks, resolution=st.sampled_from([1.0, 0.25, 2.0]), radius_cells=st.floats(0.0, 8.0))
-def test_inflate_matches_brute_force(lethal: np.ndarray, resolution: float, radius_cells: float) -> None:
+def test_inflate_matches_brute_force(
+    lethal: np.ndarray, resolution: float, radius_cells: float
+) -> None:
     rng = np.random.default_rng(lethal.size)
     cost = np.where(lethal, np.inf, rng.uniform(1.0, 3.0, lethal.shape))
     g = GridMap(cost, resolution=resolution, origin=(3.0, -7.0))
@@ -134,7 +140,9 @@ def test_inflation_layer_exponential_decay() -> None:
     cost = np.full((1, 12), 2.0)
     cost[0, 0] = np.inf
     g = GridMap(cost, resolution=0.5)
-    opts = InflationOptions(inscribed_radius_m=0.6, cost_scaling_per_m=2.0, max_cost=10.0, inflation_radius_m=3.0)
+    opts = InflationOptions(
+        inscribed_radius_m=0.6, cost_scaling_per_m=2.0, max_cost=10.0, inflation_radius_m=3.0
+    )
     extra = inflation_cost(g, opts)
     d = 0.5 * (np.arange(12) - 0.5)  # centre-to-square distances, metres
     d[0] = 0.0
@@ -142,7 +150,12 @@ def test_inflation_layer_exponential_decay() -> None:
     np.testing.assert_allclose(extra, expect[None, :])
     layered = inflation_layer(g, opts)
     np.testing.assert_allclose(layered.cost, cost + expect[None, :])
-    assert inflation_layer(g, inscribed_radius_m=0.6, cost_scaling_per_m=2.0, max_cost=10.0, inflation_radius_m=3.0) == layered
+    assert (
+        inflation_layer(
+            g, inscribed_radius_m=0.6, cost_scaling_per_m=2.0, max_cost=10.0, inflation_radius_m=3.0
+        )
+        == layered
+    )
     # The default reach is where the extra cost falls to 1 % of max_cost.
     o = InflationOptions(inscribed_radius_m=0.2, cost_scaling_per_m=1.5)
     assert o.max_cost * math.exp(-1.5 * (o.reach_m - 0.2)) == pytest.approx(0.01 * o.max_cost)

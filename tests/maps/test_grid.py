@@ -110,7 +110,9 @@ def test_conversions_round_trip(ox, oy, r, ix, iy, fx, fy):
     assert g.world_to_cell(*g.cell_center(ix, iy)) == (ix, iy)
     # world_to_grid and grid_to_world are inverse
     p = np.array([[x, y]])
-    np.testing.assert_allclose(g.grid_to_world(g.world_to_grid(p)), p, rtol=1e-12, atol=1e-9 * max(1.0, r))
+    np.testing.assert_allclose(
+        g.grid_to_world(g.world_to_grid(p)), p, rtol=1e-12, atol=1e-9 * max(1.0, r)
+    )
     np.testing.assert_allclose(g.cells_to_world([ix], [iy])[0], g.cell_center(ix, iy))
 
 

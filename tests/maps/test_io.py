@@ -60,7 +60,10 @@ def test_movingai_crlf_and_keywords(tmp_path: Path) -> None:
         ("type octile\nheight 1\nwidth 1\nmaps\n.\n", "line 4: expected 'map'"),
         ("type octile\nheight 3\nwidth 2\nmap\n..\n..\n", "line 7: expected 3 map rows"),
         ("type octile\nheight 1\nwidth 2\nmap\n..\n..\n", "line 6: expected 1 map rows"),
-        ("type octile\nheight 2\nwidth 3\nmap\n...\n..\n", "line 6: expected a row of 3 characters"),
+        (
+            "type octile\nheight 2\nwidth 3\nmap\n...\n..\n",
+            "line 6: expected a row of 3 characters",
+        ),
         ("type octile\nheight 1\n", "line 3: expected 'width <int>', got end of file"),
     ],
 )
@@ -121,7 +124,9 @@ def test_missing_empty_unknown_extension(tmp_path: Path) -> None:
             load_map(tmp_path / name)
         assert name in str(err.value)
     (tmp_path / "m.txt").write_text("x")
-    with pytest.raises(InvalidMap, match=r"unknown map file extension '\.txt'; expected one of \.map"):
+    with pytest.raises(
+        InvalidMap, match=r"unknown map file extension '\.txt'; expected one of \.map"
+    ):
         load_map(tmp_path / "m.txt")
     g = GridMap(np.ones((2, 2)))
     with pytest.raises(InvalidMap, match=r"unknown map file extension '\.bmp'"):
@@ -148,14 +153,21 @@ def _pgm(path: Path, rows: list[list[int]], maxval: int = 255, ascii_: bool = Fa
         path.write_bytes(f"P2\n# comment\n{w} {h}\n{maxval}\n{body}\n".encode())
     else:
         dtype = np.uint8 if maxval < 256 else ">u2"
-        path.write_bytes(f"P5 {w}\n# comment line\n{h} {maxval}\n".encode() + np.array(rows, dtype=dtype).tobytes())
+        path.write_bytes(
+            f"P5 {w}\n# comment line\n{h} {maxval}\n".encode()
+            + np.array(rows, dtype=dtype).tobytes()
+        )
     return path
 
 
 def _yaml(path: Path, image: str, **over: object) -> Path:
     cfg: dict[str, object] = {
-        "image": image, "resolution": 0.05, "origin": [-1.0, 2.0, 0.0],
-        "occupied_thresh": 0.65, "free_thresh": 0.196, "negate": 0,
+        "image": image,
+        "resolution": 0.05,
+        "origin": [-1.0, 2.0, 0.0],
+        "occupied_thresh": 0.65,
+        "free_thresh": 0.196,
+        "negate": 0,
     }
     cfg.update(over)
     lines = [f"{k}: {v}" for k, v in cfg.items() if v is not None]
@@ -345,7 +357,9 @@ def test_roundtrip_ros_scale_within_quantisation(tmp_path: Path, bits: int) -> N
     g = _terrain()
     save_map(g, tmp_path / "m.yaml", mode="scale", bits=bits)
     finite = g.cost[~g.lethal]
-    back = load_map(tmp_path / "m.yaml", free_cost=float(finite.min()), max_cost=float(finite.max()))
+    back = load_map(
+        tmp_path / "m.yaml", free_cost=float(finite.min()), max_cost=float(finite.max())
+    )
     assert back.resolution == g.resolution and back.origin == g.origin
     np.testing.assert_array_equal(back.lethal, g.lethal)
     step = (finite.max() - finite.min()) / ((0.65 - 0.196) * (2**bits - 1))
@@ -378,8 +392,16 @@ def test_geotiff_geotransform_nodata_and_flip(tmp_path: Path) -> None:
     data = np.array([[1.0, 2.0, 3.0], [4.0, -9999.0, 6.0]], dtype=np.float32)  # row 0 = north
     transform = Affine(2.0, 0.0, 440720.0, 0.0, -2.0, 3751320.0)
     with rasterio.open(
-        tmp_path / "t.tif", "w", driver="GTiff", height=2, width=3, count=1, dtype="float32",
-        crs="EPSG:32611", transform=transform, nodata=-9999.0,
+        tmp_path / "t.tif",
+        "w",
+        driver="GTiff",
+        height=2,
+        width=3,
+        count=1,
+        dtype="float32",
+        crs="EPSG:32611",
+        transform=transform,
+        nodata=-9999.0,
     ) as ds:
         ds.write(data, 1)
     g = load_map(tmp_path / "t.tif")
@@ -390,14 +412,26 @@ def test_geotiff_geotransform_nodata_and_flip(tmp_path: Path) -> None:
     assert g.cost_at(440721.0, 3751319.0) == 1.0  # the north-west pixel
 
     with rasterio.open(
-        tmp_path / "r.tif", "w", driver="GTiff", height=2, width=3, count=1, dtype="float32",
+        tmp_path / "r.tif",
+        "w",
+        driver="GTiff",
+        height=2,
+        width=3,
+        count=1,
+        dtype="float32",
         transform=Affine(2.0, 0.0, 0.0, 0.0, -3.0, 0.0),
     ) as ds:
         ds.write(data, 1)
     with pytest.raises(InvalidMap, match="pixels must be square"):
         load_map(tmp_path / "r.tif")
     with rasterio.open(
-        tmp_path / "s.tif", "w", driver="GTiff", height=2, width=3, count=1, dtype="float32",
+        tmp_path / "s.tif",
+        "w",
+        driver="GTiff",
+        height=2,
+        width=3,
+        count=1,
+        dtype="float32",
         transform=Affine(2.0, 0.5, 0.0, 0.0, -2.0, 0.0),
     ) as ds:
         ds.write(data, 1)

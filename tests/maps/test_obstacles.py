@@ -144,8 +144,14 @@ def big_grid(res: float = 1.0) -> GridMap:
 
 
 @settings(max_examples=60, deadline=None)
-@given(cx=coord, cy=coord, r=length, q=ratio, u=st.lists(unit_pt, min_size=1, max_size=20),
-       res=st.sampled_from([1.0, 0.5, 0.3]))
+@given(
+    cx=coord,
+    cy=coord,
+    r=length,
+    q=ratio,
+    u=st.lists(unit_pt, min_size=1, max_size=20),
+    res=st.sampled_from([1.0, 0.5, 0.3]),
+)
 def test_points_inside_an_ellipse_lie_in_lethal_cells(cx, cy, r, q, u, res):
     grid = big_grid(res)
     ob = EllipseObstacle((cx, cy), r, q)
@@ -168,8 +174,13 @@ def test_points_inside_a_rectangle_lie_in_lethal_cells(cx, cy, s, q, u):
 
 
 @settings(max_examples=60, deadline=None)
-@given(cx=coord, cy=coord, h=length, vertical=st.booleans(),
-       t=st.lists(st.floats(-1.0, 1.0), min_size=1, max_size=20))
+@given(
+    cx=coord,
+    cy=coord,
+    h=length,
+    vertical=st.booleans(),
+    t=st.lists(st.floats(-1.0, 1.0), min_size=1, max_size=20),
+)
 def test_every_point_of_a_line_lies_in_a_lethal_cell(cx, cy, h, vertical, t):
     grid = big_grid()
     ob = LineObstacle((cx, cy), h, "vertical" if vertical else "horizontal")
@@ -229,8 +240,12 @@ def test_field_sizes_follow_the_report_per_shape():
     assert LineObstacle((0, 0), 10).field_reach_m(size) == pytest.approx(1.0)
     assert PointObstacle((0, 0)).field_reach_m(size) == pytest.approx(2.0)
     assert EllipseObstacle((0, 0), 5).field_reach_m(size, extent=0.5) == pytest.approx(2.5)
-    assert EllipseObstacle((0, 0), 5).field_reach_m(size, extent={"ellipse": 1.0}) == pytest.approx(5.0)
-    assert LineObstacle((0, 0), 10).field_reach_m(size, extent={"ellipse": 1.0}) == pytest.approx(1.0)
+    assert EllipseObstacle((0, 0), 5).field_reach_m(size, extent={"ellipse": 1.0}) == pytest.approx(
+        5.0
+    )
+    assert LineObstacle((0, 0), 10).field_reach_m(size, extent={"ellipse": 1.0}) == pytest.approx(
+        1.0
+    )
 
 
 def test_linear_field_is_max_at_the_edge_and_zero_at_the_reach():

@@ -97,7 +97,9 @@ def test_integer_classes_with_a_table_including_impassable():
 
 
 def test_unknown_class_names_the_class_and_its_first_cell():
-    with pytest.raises(InvalidParameter, match=r"unknown terrain class 'sand' \(first at cell ix=1, iy=1\)"):
+    with pytest.raises(
+        InvalidParameter, match=r"unknown terrain class 'sand' \(first at cell ix=1, iy=1\)"
+    ):
         terrain_from_classes([["grass", "grass"], ["tarmac", "sand"]])
     with pytest.raises(InvalidParameter, match="unknown terrain class 7"):
         terrain_from_classes([[0, 7]], {0: 1.0})

@@ -38,7 +38,9 @@ def check_sampled_geometry(poses, dirs, start, goal, radius, step, length):
     d = np.diff(poses[:, :2], axis=0)
     chord = np.hypot(d[:, 0], d[:, 1])
     assert np.all(chord <= step * (1 + 1e-12) + 1e-12)
-    dyaw = np.array([curves.wrap_angle(b - a) for a, b in zip(poses[:-1, 2], poses[1:, 2], strict=True)])
+    dyaw = np.array(
+        [curves.wrap_angle(b - a) for a, b in zip(poses[:-1, 2], poses[1:, 2], strict=True)]
+    )
     moving = chord > 1e-9
     # discrete curvature: heading change per chord never above 1/R (a chord is shorter than its
     # arc, so an arc of exactly 1/R reads 1/R * (1 + phi^2/24), phi <= step/R)
@@ -47,8 +49,12 @@ def check_sampled_geometry(poses, dirs, start, goal, radius, step, length):
     # exact arcs and lines: each chord points along the mean heading (forward) or against it
     mean = poses[:-1, 2] + 0.5 * dyaw
     travel = np.where(dirs[1:] > 0, mean, mean + math.pi)
-    err = np.array([abs(curves.wrap_angle(a - b)) for a, b in
-                    zip(np.arctan2(d[:, 1], d[:, 0])[moving], travel[moving], strict=True)])
+    err = np.array(
+        [
+            abs(curves.wrap_angle(a - b))
+            for a, b in zip(np.arctan2(d[:, 1], d[:, 0])[moving], travel[moving], strict=True)
+        ]
+    )
     assert np.all(err < 1e-6)
     # the chords add up to the length (arcs are a little longer than their chords)
     assert chord.sum() <= length + 1e-9
@@ -57,7 +63,9 @@ def check_sampled_geometry(poses, dirs, start, goal, radius, step, length):
 
 # ------------------------------------------------------------------------------ OMPL oracle
 def test_distance_matches_ompl():
-    ob = pytest.importorskip("ompl.base", reason="ompl (PyPI wheels) is not installed: pip install ompl")
+    ob = pytest.importorskip(
+        "ompl.base", reason="ompl (PyPI wheels) is not installed: pip install ompl"
+    )
     rng = np.random.default_rng(42)
     for radius in RADII:
         space = ob.DubinsStateSpace(radius)
@@ -76,16 +84,24 @@ def test_distance_matches_ompl():
 @pytest.mark.parametrize("radius", RADII)
 def test_closed_form_cases(radius):
     # straight ahead: a line
-    assert dubins_distance((1, 2, 0.3), (1 + 7 * math.cos(0.3), 2 + 7 * math.sin(0.3), 0.3), radius) == pytest.approx(7)
+    assert dubins_distance(
+        (1, 2, 0.3), (1 + 7 * math.cos(0.3), 2 + 7 * math.sin(0.3), 0.3), radius
+    ) == pytest.approx(7)
     # half a turning circle to the left, and to the right
-    assert dubins_distance((0, 0, 0), (0, 2 * radius, math.pi), radius) == pytest.approx(math.pi * radius)
-    assert dubins_distance((0, 0, 0), (0, -2 * radius, math.pi), radius) == pytest.approx(math.pi * radius)
+    assert dubins_distance((0, 0, 0), (0, 2 * radius, math.pi), radius) == pytest.approx(
+        math.pi * radius
+    )
+    assert dubins_distance((0, 0, 0), (0, -2 * radius, math.pi), radius) == pytest.approx(
+        math.pi * radius
+    )
     # quarter turn
     p = dubins_path((0, 0, 0), (radius, radius, math.pi / 2), radius)
     assert p.length_m == pytest.approx(math.pi * radius / 2)
     assert p.word in ("LSL", "LSR", "LRL")
     # same pose: length 0
-    assert dubins_distance((3, 4, 1), (3, 4, 1 + 2 * math.pi), radius) == pytest.approx(0.0, abs=1e-12)
+    assert dubins_distance((3, 4, 1), (3, 4, 1 + 2 * math.pi), radius) == pytest.approx(
+        0.0, abs=1e-12
+    )
     # a point straight behind with the same heading: a forward car must loop (> 2 pi R - ...)
     assert dubins_distance((0, 0, 0), (-1e-3, 0, 0), radius) > 2 * math.pi * radius - 1e-2
 

@@ -66,7 +66,9 @@ def test_oracle_agrees_with_shapely():
         x0, y0 = grid.origin
         expected = not shapely.box(x0, y0, x0 + 6, y0 + 6).contains(body)
         for iy, ix in np.argwhere(grid.lethal):
-            cell = shapely.box(x0 + ix * res, y0 + iy * res, x0 + (ix + 1) * res, y0 + (iy + 1) * res)
+            cell = shapely.box(
+                x0 + ix * res, y0 + iy * res, x0 + (ix + 1) * res, y0 + (iy + 1) * res
+            )
             expected |= body.intersects(cell)
         assert body_overlaps_lethal(grid, CAR, pose) == expected, pose
 
@@ -125,7 +127,9 @@ def test_footprint_table_cells_lie_near_the_body(res):
         ix, iy = math.floor(gx), math.floor(gy)
         sx, sy = int((gx - ix) * fp.n_sub), int((gy - iy) * fp.n_sub)
         dx, dy = fp.offsets(fpk.heading_bin(yaw, 72), sx, sy)
-        body = shapely.Polygon(grid.world_to_grid(body_corners(CAR, (*grid.grid_to_world((gx, gy)), yaw))))
+        body = shapely.Polygon(
+            grid.world_to_grid(body_corners(CAR, (*grid.grid_to_world((gx, gy)), yaw)))
+        )
         cells = shapely.box(ix + dx, iy + dy, ix + dx + 1, iy + dy + 1)
         assert shapely.distance(body, cells).max() <= slack
 
@@ -165,8 +169,13 @@ def test_footprint_table_layout_and_batch_kernel():
     cell_poses = np.column_stack([grid.world_to_grid(poses[:, :2]), poses[:, 2]])
     idx = fpk.first_colliding_pose(grid.lethal, cell_poses, 72, fp.n_sub, fp.start, fp.dx, fp.dy)
     assert idx == 2
-    assert fpk.first_colliding_pose(grid.lethal, cell_poses[:2], 72, fp.n_sub, fp.start, fp.dx, fp.dy) == -1
-    assert body_overlaps_lethal(grid, CAR, poses[2]) and not body_overlaps_lethal(grid, CAR, poses[1])
+    assert (
+        fpk.first_colliding_pose(grid.lethal, cell_poses[:2], 72, fp.n_sub, fp.start, fp.dx, fp.dy)
+        == -1
+    )
+    assert body_overlaps_lethal(grid, CAR, poses[2]) and not body_overlaps_lethal(
+        grid, CAR, poses[1]
+    )
     with pytest.raises(InvalidParameter, match="resolution"):
         fp.collides(GridMap(cost, 0.5), (5, 5, 0))
     with pytest.raises(InvalidParameter, match="n_headings"):
@@ -176,7 +185,9 @@ def test_footprint_table_layout_and_batch_kernel():
 
 
 # ------------------------------------------------------------------------------ arc primitives
-@pytest.mark.parametrize(("res", "n_steer", "reverse"), [(1.0, 3, False), (0.5, 5, True), (0.1, 7, True)])
+@pytest.mark.parametrize(
+    ("res", "n_steer", "reverse"), [(1.0, 3, False), (0.5, 5, True), (0.1, 7, True)]
+)
 def test_arc_primitives(res, n_steer, reverse):
     prims = arc_primitives(CAR, res, 72, n_steer, reverse=reverse, sample_step_cells=0.5)
     n_p = n_steer * (2 if reverse else 1)
@@ -193,7 +204,9 @@ def test_arc_primitives(res, n_steer, reverse):
         th = k * bin_rad
         for p in range(n_p):
             # the end pose is the bicycle arc, and lands on a bin centre
-            x, y, yaw = bicycle_step((0, 0, th), prims.steer_rad[p], prims.direction[p] * prims.length_cells[p], L)
+            x, y, yaw = bicycle_step(
+                (0, 0, th), prims.steer_rad[p], prims.direction[p] * prims.length_cells[p], L
+            )
             assert (prims.dx[k, p], prims.dy[k, p]) == pytest.approx((x, y), abs=1e-12)
             assert abs(curves.wrap_angle(yaw - (k + prims.dbin[p]) * bin_rad)) < 1e-9
             # the sharpest arcs leave the cell's neighbourhood; no arc is sharper than 1/R
@@ -232,7 +245,11 @@ print(int(mask.sum()), [bool(F.footprint_collides(lethal, x, 5.3, y, 8, 2, start
 
 def test_footprint_kernels_without_jit():
     env = dict(os.environ, NUMBA_DISABLE_JIT="1")
-    plain = subprocess.run([sys.executable, "-c", _NOJIT_SCRIPT], env=env, capture_output=True, text=True, check=True)
-    jit = subprocess.run([sys.executable, "-c", _NOJIT_SCRIPT], capture_output=True, text=True, check=True)
+    plain = subprocess.run(
+        [sys.executable, "-c", _NOJIT_SCRIPT], env=env, capture_output=True, text=True, check=True
+    )
+    jit = subprocess.run(
+        [sys.executable, "-c", _NOJIT_SCRIPT], capture_output=True, text=True, check=True
+    )
     assert plain.stdout == jit.stdout
     assert "True" in plain.stdout and "False" in plain.stdout

@@ -20,7 +20,9 @@ from terrapath.motion.reeds_shepp import reeds_shepp_distance, reeds_shepp_path
 
 
 def test_distance_matches_ompl():
-    ob = pytest.importorskip("ompl.base", reason="ompl (PyPI wheels) is not installed: pip install ompl")
+    ob = pytest.importorskip(
+        "ompl.base", reason="ompl (PyPI wheels) is not installed: pip install ompl"
+    )
     rng = np.random.default_rng(4242)
     for radius in RADII:
         space = ob.ReedsSheppStateSpace(radius)
@@ -43,8 +45,12 @@ def test_closed_form_cases(radius):
     assert p.length_m == pytest.approx(4)
     assert all(v <= 0 for v in p.lengths_m)
     # a quarter turn, forward or reversing into it
-    assert reeds_shepp_distance((0, 0, 0), (radius, radius, math.pi / 2), radius) == pytest.approx(math.pi * radius / 2)
-    assert reeds_shepp_distance((0, 0, 0), (-radius, radius, -math.pi / 2), radius) == pytest.approx(math.pi * radius / 2)
+    assert reeds_shepp_distance((0, 0, 0), (radius, radius, math.pi / 2), radius) == pytest.approx(
+        math.pi * radius / 2
+    )
+    assert reeds_shepp_distance(
+        (0, 0, 0), (-radius, radius, -math.pi / 2), radius
+    ) == pytest.approx(math.pi * radius / 2)
     assert reeds_shepp_distance((1, 1, 1), (1, 1, 1), radius) == pytest.approx(0.0, abs=1e-12)
 
 
@@ -58,7 +64,11 @@ def test_bounds_symmetry_and_consistency():
             assert path.length_m == pytest.approx(d, rel=1e-12, abs=1e-12)
             assert sum(abs(v) for v in path.lengths_m) == pytest.approx(d, rel=1e-12, abs=1e-12)
             assert 3 <= len(path.segments) <= 5
-            assert math.hypot(b[0] - a[0], b[1] - a[1]) - 1e-9 <= d <= dubins_distance(a, b, radius) + 1e-9
+            assert (
+                math.hypot(b[0] - a[0], b[1] - a[1]) - 1e-9
+                <= d
+                <= dubins_distance(a, b, radius) + 1e-9
+            )
             # reversibility: the path back is the same path driven backwards
             assert reeds_shepp_distance(b, a, radius) == pytest.approx(d, rel=1e-9, abs=1e-9)
 
@@ -131,7 +141,9 @@ print(repr(out))
 def test_kernels_without_jit():
     """The kernels give the same numbers as plain Python (NUMBA_DISABLE_JIT=1)."""
     env = dict(os.environ, NUMBA_DISABLE_JIT="1")
-    res = subprocess.run([sys.executable, "-c", _NOJIT_SCRIPT], env=env, capture_output=True, text=True, check=True)
+    res = subprocess.run(
+        [sys.executable, "-c", _NOJIT_SCRIPT], env=env, capture_output=True, text=True, check=True
+    )
     plain = np.array(eval(res.stdout))
     rng = np.random.default_rng(3)
     jit = []

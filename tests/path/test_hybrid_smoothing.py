@@ -87,7 +87,9 @@ def test_smoother_on_random_obstacle_maps():
         if body_overlaps_lethal(grid, CAR, s) or grid.lethal[int(g[1]), int(g[0])]:
             continue
         try:
-            res = plan_hybrid_astar(grid, s[:2], g, HybridAStarOptions(smooth=False, max_expansions=20000), heading=s[2])
+            res = plan_hybrid_astar(
+                grid, s[:2], g, HybridAStarOptions(smooth=False, max_expansions=20000), heading=s[2]
+            )
         except Exception as exc:  # a goal whose footprint collides at every heading
             assert "footprint" in str(exc)
             continue
@@ -112,8 +114,12 @@ def test_short_paths_and_bad_input():
     grid = GridMap(np.ones((10, 10)), 1.0)
     short = Path(np.array([[1.0, 1.0], [2.0, 1.0], [3.0, 1.0]]), np.zeros(3), np.ones(3))
     assert smooth_hybrid_path(grid, short) is short
-    for kw, name in (({"w_smooth": 0.0}, "w_smooth"), ({"w_data": 1.0}, "w_data"), ({"rounds": 0}, "rounds"),
-                     ({"tolerance_m": -1.0}, "tolerance_m")):
+    for kw, name in (
+        ({"w_smooth": 0.0}, "w_smooth"),
+        ({"w_data": 1.0}, "w_data"),
+        ({"rounds": 0}, "rounds"),
+        ({"tolerance_m": -1.0}, "tolerance_m"),
+    ):
         with pytest.raises(InvalidParameter, match=name):
             HybridSmootherOptions(**kw)
     with pytest.raises(InvalidParameter, match="path"):

@@ -96,9 +96,17 @@ def test_clearance_matches_brute_force():
         got = clearance(grid, pts)
         # Brute force over dense samples and every lethal square.
         g = grid.world_to_grid(pts)
-        s = np.concatenate([g[i] + np.linspace(0, 1, 400)[:, None] * (g[i + 1] - g[i]) for i in range(2)])
-        ddx = np.maximum(np.maximum(lethal[None, :, 1] - s[:, None, 0], s[:, None, 0] - lethal[None, :, 1] - 1), 0)
-        ddy = np.maximum(np.maximum(lethal[None, :, 0] - s[:, None, 1], s[:, None, 1] - lethal[None, :, 0] - 1), 0)
+        s = np.concatenate(
+            [g[i] + np.linspace(0, 1, 400)[:, None] * (g[i + 1] - g[i]) for i in range(2)]
+        )
+        ddx = np.maximum(
+            np.maximum(lethal[None, :, 1] - s[:, None, 0], s[:, None, 0] - lethal[None, :, 1] - 1),
+            0,
+        )
+        ddy = np.maximum(
+            np.maximum(lethal[None, :, 0] - s[:, None, 1], s[:, None, 1] - lethal[None, :, 0] - 1),
+            0,
+        )
         exact = np.hypot(ddx, ddy).min() * grid.resolution
         # Sampled at <= half a cell: within a quarter cell above the exact minimum, never below.
         assert exact - 1e-9 <= got <= exact + 0.25 * grid.resolution + 1e-9

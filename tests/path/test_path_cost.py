@@ -28,7 +28,9 @@ def test_resolution_and_origin():
     # Along the edge between rows 0 and 1 (y = -3.5): cheaper side each time, lethal ignored.
     assert path_cost(grid, [[10.0, -3.5], [11.5, -3.5]]) == pytest.approx(0.5 * (1 + 2 + 3))
     # An L-shaped path, up the west border then east along the north border: 8, then 8, lethal.
-    assert path_cost(grid, [[10.0, -4.0], [10.0, -3.0], [10.5, -3.0]]) == pytest.approx(0.5 * (1 + 8 + 8))
+    assert path_cost(grid, [[10.0, -4.0], [10.0, -3.0], [10.5, -3.0]]) == pytest.approx(
+        0.5 * (1 + 8 + 8)
+    )
     assert path_cost(grid, [[10.0, -3.0], [11.0, -3.0]]) == INF
     # Diagonal through cell (0, 0) then its corner with the lethal cell (1, 1) and on into (2, 1)?
     # From (10, -4) to (11, -3) passes the corner (10.5, -3.5): cells (0,0) and (1,1) -> lethal.
@@ -85,9 +87,7 @@ def weighted_paths(draw):
     grid = GridMap(np.array(vals).reshape(ny, nx), resolution=res, origin=origin)
     n = draw(st.integers(1, 5))
     q = draw(st.sampled_from([1, 2, 3, 4]))
-    pts = [
-        (draw(st.integers(0, nx * q)) / q, draw(st.integers(0, ny * q)) / q) for _ in range(n)
-    ]
+    pts = [(draw(st.integers(0, nx * q)) / q, draw(st.integers(0, ny * q)) / q) for _ in range(n)]
     return grid, pts
 
 
@@ -110,7 +110,8 @@ def test_path_cost_is_resolution_times_reference_and_bounded(case):
             return not (0 <= i < grid.nx and 0 <= j < grid.ny) or math.isinf(grid.cost[j, i])
 
         assert any(
-            x == int(x) and y == int(y)
+            x == int(x)
+            and y == int(y)
             and (
                 (lethal(int(x) - 1, int(y) - 1) and lethal(int(x), int(y)))
                 or (lethal(int(x) - 1, int(y)) and lethal(int(x), int(y) - 1))

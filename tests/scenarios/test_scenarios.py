@@ -142,7 +142,11 @@ def test_minimal_scenario_defaults():
     scn = scenario_from_dict(base())
     assert scn.grid.shape == (20, 20) and (scn.grid.cost == 1.0).all()
     assert scn.heading == 0.0 and scn.goal_heading is None
-    assert scn.vehicle == Vehicle() and scn.planner.method == "astar" and dict(scn.planner.options) == {}
+    assert (
+        scn.vehicle == Vehicle()
+        and scn.planner.method == "astar"
+        and dict(scn.planner.options) == {}
+    )
     assert scn.obstacles == () and scn.hidden_obstacles == () and scn.drive is None
 
 
@@ -168,7 +172,9 @@ def test_heading_forms(pose, yaw):
 
 def test_all_sections(tmp_path):
     d = base()
-    d["map"].update(resolution_m=0.5, origin_m=[100, 200], terrain={"random": {"low": 2, "high": 4, "seed": 1}})
+    d["map"].update(
+        resolution_m=0.5, origin_m=[100, 200], terrain={"random": {"low": 2, "high": 4, "seed": 1}}
+    )
     d["start"] = {"x": 102, "y": 202}
     d["goal"] = {"x": 118, "y": 218}
     d["obstacles"] = [
@@ -179,19 +185,33 @@ def test_all_sections(tmp_path):
         {"shape": "point", "center": [104, 206]},
         {"shape": "polygon", "points": [[112, 212], [116, 212], [114, 215]]},
     ]
-    d["field"] = {"max_cost": 10, "extent": {"circle": 0.5}, "profile": "exponential", "decay_per_m": 1.0}
+    d["field"] = {
+        "max_cost": 10,
+        "extent": {"circle": 0.5},
+        "profile": "exponential",
+        "decay_per_m": 1.0,
+    }
     d["vehicle"] = {"length_m": 2.0, "wheelbase_m": 1.5, "max_steer_deg": 30}
     d["planner"] = {"method": "hybrid-astar", "heuristic_weight": 1.5, "motion": "reeds-shepp"}
     d["hidden_obstacles"] = [{"shape": "point", "center": [108, 208]}]
-    d["moving_obstacles"] = [{"shape": "circle", "center": [110, 205], "radius": 1, "velocity_mps": [0.5, 0]}]
+    d["moving_obstacles"] = [
+        {"shape": "circle", "center": [110, 205], "radius": 1, "velocity_mps": [0.5, 0]}
+    ]
     d["drive"] = {"sensor": {"range_m": 10}}
     scn = load_scenario(write(tmp_path, d))
     g = scn.grid
     assert g.shape == (40, 40) and g.resolution == 0.5 and g.origin == (100.0, 200.0)
     assert [type(o) for o in scn.obstacles] == [
-        EllipseObstacle, EllipseObstacle, RectangleObstacle, LineObstacle, PointObstacle, PolygonObstacle
+        EllipseObstacle,
+        EllipseObstacle,
+        RectangleObstacle,
+        LineObstacle,
+        PointObstacle,
+        PolygonObstacle,
     ]
-    assert scn.field == FieldOptions(max_cost=10, extent={"ellipse": 0.5}, profile="exponential", decay_per_m=1.0)
+    assert scn.field == FieldOptions(
+        max_cost=10, extent={"ellipse": 0.5}, profile="exponential", decay_per_m=1.0
+    )
     assert scn.vehicle.wheelbase_m == 1.5 and scn.vehicle.width_m == Vehicle().width_m
     assert scn.planner.method == "hybrid-astar"
     assert dict(scn.planner.options) == {"heuristic_weight": 1.5, "motion": "reeds-shepp"}
@@ -204,7 +224,10 @@ def test_all_sections(tmp_path):
 
 def test_class_terrain_in_yaml():
     d = base()
-    d["map"] = {"terrain": {"classes": {"array": [["grass", "tarmac", "gravel"], ["grass"] * 3]}}, "resolution_m": 2.0}
+    d["map"] = {
+        "terrain": {"classes": {"array": [["grass", "tarmac", "gravel"], ["grass"] * 3]}},
+        "resolution_m": 2.0,
+    }
     d["start"], d["goal"] = {"x": 1, "y": 1}, {"x": 5, "y": 3}
     scn = scenario_from_dict(d)
     assert scn.grid.size_m == (6.0, 4.0)
@@ -221,8 +244,11 @@ def test_terrain_file_relative_to_the_yaml(tmp_path):
     cost = np.arange(1, 13, dtype=float).reshape(3, 4)
     (tmp_path / "maps").mkdir()
     np.save(tmp_path / "maps" / "t.npy", cost)
-    d = {"map": {"terrain": {"file": "maps/t.npy"}, "resolution_m": 2.0},
-         "start": {"x": 1, "y": 1}, "goal": {"x": 7, "y": 5}}
+    d = {
+        "map": {"terrain": {"file": "maps/t.npy"}, "resolution_m": 2.0},
+        "start": {"x": 1, "y": 1},
+        "goal": {"x": 7, "y": 5},
+    }
     scn = load_scenario(write(tmp_path, d))
     assert np.array_equal(scn.terrain, cost) and scn.grid.resolution == 2.0
 
@@ -239,7 +265,10 @@ def error_of(data, tmp_path: Path) -> str:
 
 def test_error_names_the_obstacle_field_path(tmp_path):
     d = base()
-    d["obstacles"] = [{"shape": "point", "center": [5, 5]}, {"shape": "circle", "center": [9, 9], "radius": -2}]
+    d["obstacles"] = [
+        {"shape": "point", "center": [5, 5]},
+        {"shape": "circle", "center": [9, 9], "radius": -2},
+    ]
     assert "obstacles[1].radius: must be > 0, got -2" in error_of(d, tmp_path)
 
 
@@ -252,7 +281,10 @@ def test_unknown_keys_are_rejected_at_top_level_and_nested(tmp_path):
     assert "map.sizes: unknown key; expected one of size_m, resolution_m" in error_of(d, tmp_path)
     d = base()
     d["obstacles"] = [{"shape": "rectangle", "center": [5, 5], "size": 1, "radius": 2}]
-    assert "obstacles[0].radius: unknown key; expected one of shape, center, size, ratio" in error_of(d, tmp_path)
+    assert (
+        "obstacles[0].radius: unknown key; expected one of shape, center, size, ratio"
+        in error_of(d, tmp_path)
+    )
     d = base()
     d["map"]["terrain"] = {"random": {"low": 1, "hgih": 2}}
     assert "map.terrain.random.hgih: unknown key" in error_of(d, tmp_path)
@@ -269,8 +301,12 @@ def test_wrong_types_and_values(tmp_path):
     d["obstacles"] = [{"shape": "hexagon", "center": [5, 5]}]
     assert "obstacles[0].shape: unknown shape 'hexagon'" in error_of(d, tmp_path)
     d = base()
-    d["obstacles"] = [{"shape": "line", "center": [5, 5], "half_length": 2, "orientation": "diagonal"}]
-    assert "obstacles[0].orientation: must be one of 'horizontal' or 'vertical'" in error_of(d, tmp_path)
+    d["obstacles"] = [
+        {"shape": "line", "center": [5, 5], "half_length": 2, "orientation": "diagonal"}
+    ]
+    assert "obstacles[0].orientation: must be one of 'horizontal' or 'vertical'" in error_of(
+        d, tmp_path
+    )
     d = base()
     d["obstacles"] = [{"shape": "circle", "center": [5], "radius": 1}]
     assert "obstacles[0].center: must have at least 2 items, got 1" in error_of(d, tmp_path)
@@ -299,12 +335,20 @@ def test_start_off_the_map_or_in_an_obstacle(tmp_path):
     d["start"]["x"] = 25
     assert "start: (25, 2) m is outside the map" in error_of(d, tmp_path)
     d = base()
-    d["obstacles"] = [{"shape": "point", "center": [1, 1]}, {"shape": "circle", "center": [18, 18], "radius": 2}]
-    assert "goal: (18, 18) m lies in lethal cell (ix=18, iy=18) (obstacles[1], ellipse)" in error_of(d, tmp_path)
+    d["obstacles"] = [
+        {"shape": "point", "center": [1, 1]},
+        {"shape": "circle", "center": [18, 18], "radius": 2},
+    ]
+    assert (
+        "goal: (18, 18) m lies in lethal cell (ix=18, iy=18) (obstacles[1], ellipse)"
+        in error_of(d, tmp_path)
+    )
 
 
 def test_file_level_errors(tmp_path):
-    with pytest.raises(ScenarioError, match=r"neither a built-in scenario \(seed-field, open-field"):
+    with pytest.raises(
+        ScenarioError, match=r"neither a built-in scenario \(seed-field, open-field"
+    ):
         load_scenario("no-such-scenario")
     with pytest.raises(ScenarioError, match="nor an existing file"):
         load_scenario(tmp_path / "missing.yaml")
@@ -344,8 +388,12 @@ def test_csv_with_the_report_shape_codes(tmp_path):
         LineObstacle((70.0, 20.0), 5.0, "horizontal"),
         LineObstacle((80.0, 60.0), 5.0, "vertical"),
     ]
-    d = {"map": {"size_m": [100, 100]}, "obstacles": {"csv": "obs.csv"},
-         "start": {"x": 5, "y": 5}, "goal": {"x": 95, "y": 95}}
+    d = {
+        "map": {"size_m": [100, 100]},
+        "obstacles": {"csv": "obs.csv"},
+        "start": {"x": 5, "y": 5},
+        "goal": {"x": 95, "y": 95},
+    }
     scn = load_scenario(write(tmp_path, d))
     assert list(scn.obstacles) == obs
 
@@ -353,8 +401,14 @@ def test_csv_with_the_report_shape_codes(tmp_path):
 @pytest.mark.parametrize(
     ("rows", "match"),
     [
-        ("1, 2, 3, 0.5, 3\n", r"obs\.csv:1: ratio: a line needs 0 \(horizontal\) or >= 1 \(vertical\), got 0.5"),
-        ("1, 2, 3, 1, 4\n", r"obs\.csv:1: shape: must be 0 \(point\), 1 \(rectangle\), 2 \(circle\) or 3"),
+        (
+            "1, 2, 3, 0.5, 3\n",
+            r"obs\.csv:1: ratio: a line needs 0 \(horizontal\) or >= 1 \(vertical\), got 0.5",
+        ),
+        (
+            "1, 2, 3, 1, 4\n",
+            r"obs\.csv:1: shape: must be 0 \(point\), 1 \(rectangle\), 2 \(circle\) or 3",
+        ),
         ("1, 2, 3, 1\n", r"obs\.csv:1: expected 5 columns"),
         ("1, 2, 3, 1, 1\n1, x, 3, 1, 1\n", r"obs\.csv:2: expected numbers"),
         ("1, 2, -3, 1, 2\n", r"obs\.csv:1: ellipse\.radius: must be > 0, got -3"),

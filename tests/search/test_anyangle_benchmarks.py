@@ -19,7 +19,9 @@ from terrapath.path.metrics import path_cost
 from terrapath.search.planner import plan
 from terrapath.search.result import Status
 
-io = pytest.importorskip("terrapath.maps.io", reason="the Moving AI loader (terrapath.maps.io) is missing")
+io = pytest.importorskip(
+    "terrapath.maps.io", reason="the Moving AI loader (terrapath.maps.io) is missing"
+)
 
 
 def _root() -> FsPath:
@@ -65,7 +67,13 @@ def _queries(name):
         # The loader's flip: check that the scen start is a corner of the free Moving AI cell.
         ix, iy = io.movingai_to_cell(s.start_x, s.start_y, H)
         assert not grid.lethal[iy, ix]
-        q.append(((float(s.start_x), float(H - s.start_y)), (float(s.goal_x), float(H - s.goal_y)), float(opt[i])))
+        q.append(
+            (
+                (float(s.start_x), float(H - s.start_y)),
+                (float(s.goal_x), float(H - s.goal_y)),
+                float(opt[i]),
+            )
+        )
     return grid, q
 
 
@@ -88,4 +96,9 @@ def test_lengths_against_anya_optimum(workload, method):
         assert res.cost == pytest.approx(res.length, rel=1e-9)
         assert res.length >= opt * (1.0 - 1e-9), (name, s, g, res.length, opt)
         ratios.append(res.length / opt)
-    assert float(np.mean(ratios)) <= MEAN_RATIO[method], (name, method, np.mean(ratios), max(ratios))
+    assert float(np.mean(ratios)) <= MEAN_RATIO[method], (
+        name,
+        method,
+        np.mean(ratios),
+        max(ratios),
+    )

@@ -95,7 +95,9 @@ def test_cost_equals_scipy_dijkstra(uniform):
                 assert res.status is Status.EXACT
                 assert res.cost == pytest.approx(d, rel=1e-9, abs=1e-12)
                 assert res.stats["jump_points"] is (uniform and jp == "auto")
-                assert res.path.start == pytest.approx(start) and res.path.end == pytest.approx(goal)
+                assert res.path.start == pytest.approx(start) and res.path.end == pytest.approx(
+                    goal
+                )
                 check_valid(grid, res)
                 if path_cost is not None:
                     assert path_cost(grid, res.path) == pytest.approx(res.cost, rel=1e-9, abs=1e-12)
@@ -140,7 +142,9 @@ def test_hand_checked_grids():
     c[0, 1] = 10.0
     assert plan(GridMap(c), (0.5, 0.5), (2.5, 0.5)).cost == pytest.approx(2 * SQRT2)
     # Resolution scales the cost: 1 step of 0.25 m at cost 4.
-    assert plan(GridMap([[4.0, 4.0]], resolution=0.25), (0.1, 0.1), (0.4, 0.1)).cost == pytest.approx(1.0)
+    assert plan(
+        GridMap([[4.0, 4.0]], resolution=0.25), (0.1, 0.1), (0.4, 0.1)
+    ).cost == pytest.approx(1.0)
     # Start and goal in the same cell.
     res = plan(GridMap(np.ones((3, 3))), (0.2, 0.2), (0.7, 0.9), heading=1.0)
     assert res.status is Status.EXACT and res.cost == 0.0 and len(res.path) == 1
@@ -187,7 +191,11 @@ def test_timeout_returns_path_to_nearest_expanded_node():
     grid = GridMap(np.random.default_rng(0).uniform(1.0, 2.0, (60, 60)))
     full = plan(grid, (0.5, 0.5), (59.5, 59.5))
     res = plan(grid, (0.5, 0.5), (59.5, 59.5), max_expansions=50)
-    assert res.status is Status.TIMEOUT and res.expansions == 50 and res.stats["limit"] == "max_expansions"
+    assert (
+        res.status is Status.TIMEOUT
+        and res.expansions == 50
+        and res.stats["limit"] == "max_expansions"
+    )
     assert res.path is not None and res.path.start == (0.5, 0.5)
     check_valid(grid, res)
     end = np.floor(res.path.xy[-1]).astype(int)
@@ -199,7 +207,9 @@ def test_timeout_returns_path_to_nearest_expanded_node():
         assert path_cost(grid, res.path) == pytest.approx(res.cost, rel=1e-9)
     assert res.expansions < full.expansions
     # Expansion budget equal to what the search needs: still found.
-    assert plan(grid, (0.5, 0.5), (59.5, 59.5), max_expansions=full.expansions).status is Status.EXACT
+    assert (
+        plan(grid, (0.5, 0.5), (59.5, 59.5), max_expansions=full.expansions).status is Status.EXACT
+    )
     # Wall-clock limit on a search far too big for it.
     big = GridMap(np.random.default_rng(1).uniform(1.0, 3.0, (800, 800)))
     plan(big, (0.5, 0.5), (1.5, 1.5))  # compile / allocate first
@@ -284,7 +294,9 @@ def test_record_expanded_lists_the_closed_cells():
     cost[5:25, 15] = np.inf
     grid = GridMap(cost, resolution=0.5, origin=(10.0, 20.0))
     for jp in ("never", "always"):
-        res = plan_astar(grid, (11.0, 30.0), (24.0, 30.0), AStarOptions(record_expanded=True, jump_points=jp))
+        res = plan_astar(
+            grid, (11.0, 30.0), (24.0, 30.0), AStarOptions(record_expanded=True, jump_points=jp)
+        )
         ex = res.stats["expanded_xy"]
         assert ex.shape == (res.expansions, 2)
         # every expanded point is a free cell centre, and the start cell was expanded first of all

@@ -11,7 +11,9 @@ import pytest
 from terrapath.search.astar import AStarOptions, plan_astar
 from terrapath.search.result import Status
 
-io = pytest.importorskip("terrapath.maps.io", reason="the Moving AI loader (terrapath.maps.io) is missing")
+io = pytest.importorskip(
+    "terrapath.maps.io", reason="the Moving AI loader (terrapath.maps.io) is missing"
+)
 
 
 def _root() -> FsPath:
@@ -52,7 +54,9 @@ def test_movingai_optimal_lengths(rel, n, tol):
         for jp in ("auto", "never"):
             if jp == "never" and i not in pick[:: max(1, len(pick) // 6)]:
                 continue  # plain A* on a subset: it is the slow one
-            res = plan_astar(grid, (sx + 0.5, sy + 0.5), (gx + 0.5, gy + 0.5), AStarOptions(jump_points=jp))
+            res = plan_astar(
+                grid, (sx + 0.5, sy + 0.5), (gx + 0.5, gy + 0.5), AStarOptions(jump_points=jp)
+            )
             assert res.status is Status.EXACT, (rel, i, jp)
             assert res.stats["jump_points"] is (jp == "auto")
             assert abs(res.cost - s.optimal_length) <= tol, (rel, i, jp, res.cost, s.optimal_length)
@@ -62,4 +66,6 @@ def test_movingai_optimal_lengths(rel, n, tol):
             assert (np.abs(d).max(axis=1) == 1).all()
             diag = np.flatnonzero((d[:, 0] != 0) & (d[:, 1] != 0))
             a, b = cells[diag], cells[diag + 1]
-            assert not grid.lethal[a[:, 1], b[:, 0]].any() and not grid.lethal[b[:, 1], a[:, 0]].any()
+            assert (
+                not grid.lethal[a[:, 1], b[:, 0]].any() and not grid.lethal[b[:, 1], a[:, 0]].any()
+            )

@@ -81,7 +81,9 @@ def _random_sequence(seed, method, fresh_check, n=40, steps=10):
         k = int(rng.integers(1, 25))
         if kind == 5 and res.path is not None and len(res.path.xy) > 6:
             # An obstacle on the path a few cells ahead, as a sensor would see it.
-            centre = np.floor(res.path.xy[int(rng.integers(3, min(12, len(res.path.xy))))]).astype(int)
+            centre = np.floor(res.path.xy[int(rng.integers(3, min(12, len(res.path.xy))))]).astype(
+                int
+            )
         elif kind == 4:
             centre = np.floor(goal).astype(int)  # around the goal (it may become blocked)
         else:
@@ -226,8 +228,18 @@ def test_queue_compact_keeps_exactly_the_current_entries():
     rng = np.random.default_rng(7)
     for _ in range(60):
         v = int(rng.integers(0, n))
-        size = DL.queue_push(keys, ties, items, size, v, float(rng.integers(0, 10)), float(rng.integers(0, 3)),
-                             kc1, kc2, inq)
+        size = DL.queue_push(
+            keys,
+            ties,
+            items,
+            size,
+            v,
+            float(rng.integers(0, 10)),
+            float(rng.integers(0, 3)),
+            kc1,
+            kc2,
+            inq,
+        )
     inq[::3] = 0  # removed from U
     size = DL.queue_compact(keys, ties, items, size, kc1, kc2, inq)
     assert sorted(items[:size].tolist()) == sorted(np.flatnonzero(inq).tolist())
@@ -353,7 +365,9 @@ f = plan_astar(inc.grid, (2.5, 2.5), (10.5, 10.5), AStarOptions(jump_points="nev
 print(json.dumps([a, b, f]))
 """
     env = dict(os.environ, NUMBA_DISABLE_JIT="1")
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300
+    )
     assert out.returncode == 0, out.stderr
     a, b, f = json.loads(out.stdout.strip().splitlines()[-1])
     assert b == pytest.approx(f, rel=1e-9) and b >= a - 3.0

@@ -63,7 +63,12 @@ def _brute_edge(g1, g2, c, b, far_lethal=False):
     ok_c = np.isfinite(c)
     # To s2 (y = 1): minimise over x.
     g2f = np.where(np.isfinite(g2), g2, 0.0)
-    to_s2 = _golden(lambda x: mf * x + cf * np.sqrt((1 - x) ** 2 + 1.0), np.zeros_like(c), np.ones_like(c)) + g2f
+    to_s2 = (
+        _golden(
+            lambda x: mf * x + cf * np.sqrt((1 - x) ** 2 + 1.0), np.zeros_like(c), np.ones_like(c)
+        )
+        + g2f
+    )
     best = np.where(ok_c & np.isfinite(g2), np.minimum(best, to_s2), best)
     if not far_lethal:
         both = ok_c & np.isfinite(g1) & np.isfinite(g2)
@@ -72,7 +77,10 @@ def _brute_edge(g1, g2, c, b, far_lethal=False):
 
         def inner(x):
             return _golden(
-                lambda y: cf * np.sqrt((1 - x) ** 2 + y**2) + g1f + y * k, np.zeros_like(c), np.ones_like(c), 60
+                lambda y: cf * np.sqrt((1 - x) ** 2 + y**2) + g1f + y * k,
+                np.zeros_like(c),
+                np.ones_like(c),
+                60,
             )
 
         v = _golden(lambda x: mf * x + inner(x), np.zeros_like(c), np.ones_like(c), 60)
@@ -149,10 +157,16 @@ def test_guarded_edge_uses_only_the_ends_when_beyond_is_lethal():
     rng = np.random.default_rng(5)
     g1, g2, c, b = _random_edges(rng, 300)
     guarded = np.array(
-        [K.edge_cost_guarded(float(g1[i]), float(g2[i]), float(c[i]), float(b[i]), INF)[0] for i in range(300)]
+        [
+            K.edge_cost_guarded(float(g1[i]), float(g2[i]), float(c[i]), float(b[i]), INF)[0]
+            for i in range(300)
+        ]
     )
     plain = np.array(
-        [K.edge_cost_guarded(float(g1[i]), float(g2[i]), float(c[i]), float(b[i]), 1.0)[0] for i in range(300)]
+        [
+            K.edge_cost_guarded(float(g1[i]), float(g2[i]), float(c[i]), float(b[i]), 1.0)[0]
+            for i in range(300)
+        ]
     )
     np.testing.assert_array_equal(plain, _kernel_edges(K.edge_cost, g1, g2, c, b))
     brute_ends = _brute_edge(g1, g2, c, b, far_lethal=True)
@@ -172,10 +186,15 @@ def test_segment_to_edge_is_the_one_dimensional_minimum():
     va = rng.uniform(0, 5, n)
     vb = va + rng.uniform(-5, 5, n)
     got = np.array([K.segment_to_edge(c[i], d[i], t0[i], va[i], vb[i])[0] for i in range(n)])
-    want = _golden(lambda t: c * np.sqrt(d**2 + (t - t0) ** 2) + va + t * (vb - va), np.zeros(n), np.ones(n))
+    want = _golden(
+        lambda t: c * np.sqrt(d**2 + (t - t0) ** 2) + va + t * (vb - va), np.zeros(n), np.ones(n)
+    )
     np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
     # An unknown end is never interpolated.
-    assert K.segment_to_edge(1.0, 0.5, 0.5, INF, 2.0) == (pytest.approx(math.hypot(0.5, 0.5) + 2.0), 1.0)
+    assert K.segment_to_edge(1.0, 0.5, 0.5, INF, 2.0) == (
+        pytest.approx(math.hypot(0.5, 0.5) + 2.0),
+        1.0,
+    )
     assert K.segment_to_edge(1.0, 0.5, 0.5, INF, INF)[0] == INF
 
 
@@ -262,7 +281,9 @@ def test_weighted_terrain_cost_is_the_line_integral_and_paths_avoid_lethal_cells
             assert math.isfinite(res.cost)
             assert res.cost >= res.length * grid.min_cost * (1 - 1e-12)
             g = grid.world_to_grid(res.path.xy)
-            assert not polyline_blocked(grid.cost, np.ascontiguousarray(g[:, 0]), np.ascontiguousarray(g[:, 1]))
+            assert not polyline_blocked(
+                grid.cost, np.ascontiguousarray(g[:, 0]), np.ascontiguousarray(g[:, 1])
+            )
             assert _samples_in_lethal_interior(grid, res.path.xy) == 0
             # The interpolated estimate and the exact integral of the extracted path stay close.
             assert abs(res.cost / res.stats["g_start"] - 1.0) < 0.3
@@ -330,13 +351,37 @@ def test_monotone_keys_need_no_reexpansion():
         for reopen in (False, True):
             g = np.full(ws.g.size, INF)
             rhs = np.full(ws.g.size, INF)
-            keys, ties, items, pos = (np.empty(g.size), np.empty(g.size), np.empty(g.size, np.int32),
-                                      np.empty(g.size, np.int32))
-            size = K.seed_goal(ws.cell, ws.usable, ws.WN, gx, gy, sx, sy, hw, rhs, keys, ties, items, pos)
+            keys, ties, items, pos = (
+                np.empty(g.size),
+                np.empty(g.size),
+                np.empty(g.size, np.int32),
+                np.empty(g.size, np.int32),
+            )
+            size = K.seed_goal(
+                ws.cell, ws.usable, ws.WN, gx, gy, sx, sy, hw, rhs, keys, ties, items, pos
+            )
             state = np.array([size, 0, 0, 0])
             fstate = np.array([K.start_cost(ws.cell, g, ws.WN, sx, sy, gx, gy)])
-            K.search(ws.cell, ws.usable, ws.WN, sx, sy, gx, gy, hw, reopen, g, rhs, keys, ties, items, pos,
-                     state, fstate, 10**9)
+            K.search(
+                ws.cell,
+                ws.usable,
+                ws.WN,
+                sx,
+                sy,
+                gx,
+                gy,
+                hw,
+                reopen,
+                g,
+                rhs,
+                keys,
+                ties,
+                items,
+                pos,
+                state,
+                fstate,
+                10**9,
+            )
             out.append((fstate[0], int(state[3])))
         assert out[1][1] == 0  # no node ever needed a second expansion
         assert out[0][0] == out[1][0]
@@ -394,7 +439,9 @@ def test_no_path_and_timeout():
     assert res.status is Status.NO_PATH and res.path is None and res.cost == INF
     res = plan_field_dstar(grid, (6.5, 6.5), (1.5, 1.5))
     assert res.status is Status.NO_PATH
-    res = plan_field_dstar(GridMap(np.ones((50, 50))), (0.5, 0.5), (49.5, 49.5), FieldDStarOptions(max_expansions=10))
+    res = plan_field_dstar(
+        GridMap(np.ones((50, 50))), (0.5, 0.5), (49.5, 49.5), FieldDStarOptions(max_expansions=10)
+    )
     assert res.status is Status.TIMEOUT and res.stats["limit"] == "max_expansions"
     assert res.expansions == 10 and res.path is None
     big = GridMap(np.random.default_rng(0).uniform(1, 3, (300, 300)))
@@ -423,7 +470,9 @@ def test_errors_name_the_field():
         FieldDStarOptions(max_time_s=-1.0)
     with pytest.raises(InvalidParameter, match="heuristic_wieght"):
         plan(grid, (0.5, 0.5), (0.5, 1.5), method="field-dstar", heuristic_wieght=2.0)
-    res = plan(grid, (0.5, 0.5), (0.5, 1.5), method="field-dstar", heuristic_weight=2.0, max_time_s=5.0)
+    res = plan(
+        grid, (0.5, 0.5), (0.5, 1.5), method="field-dstar", heuristic_weight=2.0, max_time_s=5.0
+    )
     assert res.method == "field-dstar" and res.status is Status.APPROXIMATE
 
 
@@ -447,7 +496,9 @@ ANYANGLE = [  # the three maps whose any-angle solvers agree (SOURCES.md)
 def test_anyangle_lengths_against_anya(name, rel, n):
     root = _bench_root()
     if not (root / rel).is_file():
-        pytest.skip(f"Moving AI any-angle benchmarks not found at {root} (set TERRAPATH_BENCHMARKS)")
+        pytest.skip(
+            f"Moving AI any-angle benchmarks not found at {root} (set TERRAPATH_BENCHMARKS)"
+        )
     io = pytest.importorskip("terrapath.maps.io")
     grid = io.load_map(root / rel)
     scen = (root / f"anyangle/tasks/{name}.map.scen").read_text().splitlines()[1:]
@@ -475,7 +526,9 @@ def test_runs_without_jit():
         "print(json.dumps([r.status.value, r.cost, r.stats['g_start'], r.path.xy.tolist()]))\n"
     )
     env = dict(os.environ, NUMBA_DISABLE_JIT="1")
-    out = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=120)
+    out = subprocess.run(
+        [sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=120
+    )
     assert out.returncode == 0, out.stderr
     status, cost, g_start, xy = json.loads(out.stdout.strip().splitlines()[-1])
     c = np.ones((7, 8))

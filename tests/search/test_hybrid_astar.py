@@ -39,13 +39,22 @@ def _assert_feasible(grid, path, vehicle=CAR):
 def _length_opts(model, **kw):
     """Options whose objective is plain length on a uniform map (every penalty neutral)."""
     return HybridAStarOptions(
-        motion_model=model, smooth=False, non_straight_penalty=1.0, steer_change_penalty=1.0,
-        reverse_penalty=1.0, gear_change_penalty_m=0.0, **kw,
+        motion_model=model,
+        smooth=False,
+        non_straight_penalty=1.0,
+        steer_change_penalty=1.0,
+        reverse_penalty=1.0,
+        gear_change_penalty_m=0.0,
+        **kw,
     )
 
 
 def _random_pose(rng, lo, hi):
-    return (float(rng.uniform(lo, hi)), float(rng.uniform(lo, hi)), float(rng.uniform(-math.pi, math.pi)))
+    return (
+        float(rng.uniform(lo, hi)),
+        float(rng.uniform(lo, hi)),
+        float(rng.uniform(-math.pi, math.pi)),
+    )
 
 
 # ------------------------------------------------------------------------------ exact curves
@@ -69,8 +78,10 @@ def test_open_field_matches_exact_curve(model):
         if ob is not None:
             space = ob.DubinsStateSpace(R) if model == "dubins" else ob.ReedsSheppStateSpace(R)
             a, b = space.allocState(), space.allocState()
-            a.setXY(*s[:2]); a.setYaw(s[2])  # noqa: E702
-            b.setXY(*g[:2]); b.setYaw(g[2])  # noqa: E702
+            a.setXY(*s[:2])
+            a.setYaw(s[2])  # noqa: E702
+            b.setXY(*g[:2])
+            b.setYaw(g[2])  # noqa: E702
             assert space.distance(a, b) == pytest.approx(d, rel=1e-9)
         curve = res.stats["curve_length_m"]
         assert curve >= d * (1 - 1e-9)  # shorter than the optimum would break the steering limit
@@ -118,14 +129,21 @@ def test_random_obstacle_maps_feasible(model, smooth):
         if body_overlaps_lethal(grid, CAR, s) or body_overlaps_lethal(grid, CAR, g):
             continue
         res = plan_hybrid_astar(
-            grid, s[:2], g[:2], HybridAStarOptions(motion_model=model, smooth=smooth, max_expansions=20000),
-            heading=s[2], goal_heading=g[2],
+            grid,
+            s[:2],
+            g[:2],
+            HybridAStarOptions(motion_model=model, smooth=smooth, max_expansions=20000),
+            heading=s[2],
+            goal_heading=g[2],
         )
         if res.path is None:
             assert res.status is Status.NO_PATH
             continue
         done += 1
-        assert np.allclose(res.path.xy[0], s[:2]) and abs(math.remainder(res.path.yaw[0] - s[2], 2 * math.pi)) < 1e-9
+        assert (
+            np.allclose(res.path.xy[0], s[:2])
+            and abs(math.remainder(res.path.yaw[0] - s[2], 2 * math.pi)) < 1e-9
+        )
         assert res.cost == pytest.approx(path_cost(grid, res.path)) and math.isfinite(res.cost)
         _assert_feasible(grid, res.path)
         if model == "dubins":
@@ -138,8 +156,13 @@ def test_seed_field_and_u_turn():
     scn = load_scenario("seed-field")
     for model in ("dubins", "reeds-shepp"):
         res = plan_hybrid_astar(
-            scn.grid, scn.start, scn.goal, HybridAStarOptions(motion_model=model), heading=scn.heading,
-            goal_heading=scn.goal_heading, vehicle=scn.vehicle,
+            scn.grid,
+            scn.start,
+            scn.goal,
+            HybridAStarOptions(motion_model=model),
+            heading=scn.heading,
+            goal_heading=scn.goal_heading,
+            vehicle=scn.vehicle,
         )
         assert res.reached_goal
         assert np.linalg.norm(res.path.xy[-1] - np.array(scn.goal)) <= 0.75
@@ -159,11 +182,18 @@ def test_seed_field_and_u_turn():
     if fwd.path is not None:
         _assert_feasible(uturn.grid, fwd.path, uturn.vehicle)
     loop = plan_hybrid_astar(
-        uturn.grid, uturn.start, tight, heading=uturn.heading, goal_heading=None, vehicle=uturn.vehicle
+        uturn.grid,
+        uturn.start,
+        tight,
+        heading=uturn.heading,
+        goal_heading=None,
+        vehicle=uturn.vehicle,
     )
     assert loop.reached_goal and loop.stats["n_cusps"] == 0 and (loop.path.direction == 1).all()
     _assert_feasible(uturn.grid, loop.path, uturn.vehicle)
-    rs = plan_hybrid_astar(uturn.grid, uturn.start, tight, HybridAStarOptions(motion_model="reeds-shepp"), **kw)
+    rs = plan_hybrid_astar(
+        uturn.grid, uturn.start, tight, HybridAStarOptions(motion_model="reeds-shepp"), **kw
+    )
     assert rs.reached_goal and rs.stats["n_cusps"] >= 1
     assert (rs.path.direction == -1).any()
     _assert_feasible(uturn.grid, rs.path, uturn.vehicle)
@@ -178,8 +208,14 @@ def test_three_point_turn_in_a_corridor():
     res = plan_hybrid_astar(grid, (20.0, 6.0), (10.0, 6.0), opts, heading=0.0, goal_heading=math.pi)
     assert res.reached_goal and res.stats["n_cusps"] >= 1
     _assert_feasible(grid, res.path)
-    fwd = plan_hybrid_astar(grid, (20.0, 6.0), (10.0, 6.0), HybridAStarOptions(max_expansions=100000),
-                            heading=0.0, goal_heading=math.pi)
+    fwd = plan_hybrid_astar(
+        grid,
+        (20.0, 6.0),
+        (10.0, 6.0),
+        HybridAStarOptions(max_expansions=100000),
+        heading=0.0,
+        goal_heading=math.pi,
+    )
     if fwd.path is not None:  # a forward loop, if one fits, must still be feasible
         _assert_feasible(grid, fwd.path)
 
@@ -191,27 +227,51 @@ def test_goal_heading_modes():
     fixed = plan_hybrid_astar(grid, s, g, heading=0.0, goal_heading=1.0)
     assert abs(math.remainder(fixed.path.yaw[-1] - 1.0, 2 * math.pi)) < 1e-6
     assert fixed.stats["goal_heading_mode"] == "fixed"
-    either = plan_hybrid_astar(grid, s, g, HybridAStarOptions(goal_heading_mode="either"), heading=0.0, goal_heading=-2.5)
+    either = plan_hybrid_astar(
+        grid, s, g, HybridAStarOptions(goal_heading_mode="either"), heading=0.0, goal_heading=-2.5
+    )
     end = either.path.yaw[-1]
-    assert min(abs(math.remainder(end + 2.5, 2 * math.pi)), abs(math.remainder(end + 2.5 - math.pi, 2 * math.pi))) < 1e-6
+    assert (
+        min(
+            abs(math.remainder(end + 2.5, 2 * math.pi)),
+            abs(math.remainder(end + 2.5 - math.pi, 2 * math.pi)),
+        )
+        < 1e-6
+    )
     # the "either" path is no longer than the better of the two fixed ones
     f1 = plan_hybrid_astar(grid, s, g, heading=0.0, goal_heading=-2.5)
     f2 = plan_hybrid_astar(grid, s, g, heading=0.0, goal_heading=-2.5 + math.pi)
-    assert either.stats["curve_length_m"] <= min(f1.stats["curve_length_m"], f2.stats["curve_length_m"]) + 1e-6
+    assert (
+        either.stats["curve_length_m"]
+        <= min(f1.stats["curve_length_m"], f2.stats["curve_length_m"]) + 1e-6
+    )
     anyh = plan_hybrid_astar(grid, s, g, heading=0.0, goal_heading=None)
     assert anyh.stats["goal_heading_mode"] == "any" and anyh.reached_goal
     assert np.linalg.norm(anyh.path.xy[-1] - np.array(g)) <= 0.75
     assert anyh.stats["curve_length_m"] <= fixed.stats["curve_length_m"] + 1e-6
     with pytest.raises(InvalidParameter, match="goal_heading"):
-        plan_hybrid_astar(grid, s, g, HybridAStarOptions(goal_heading_mode="fixed"), heading=0.0, goal_heading=None)
+        plan_hybrid_astar(
+            grid,
+            s,
+            g,
+            HybridAStarOptions(goal_heading_mode="fixed"),
+            heading=0.0,
+            goal_heading=None,
+        )
 
 
 def test_goal_by_tolerance_without_analytic_expansion():
     grid = GridMap(np.ones((40, 40)), 1.0)
-    gyaw = math.radians(80.0)  # on the primitives' heading lattice (20 degrees at 1 m cells, 5 steers)
+    gyaw = math.radians(
+        80.0
+    )  # on the primitives' heading lattice (20 degrees at 1 m cells, 5 steers)
     opts = HybridAStarOptions(analytic_expansion=False, goal_tolerance_m=0.75, smooth=False)
     res = plan_hybrid_astar(grid, (8.0, 8.0), (26.0, 30.0), opts, heading=0.0, goal_heading=gyaw)
-    assert res.reached_goal and res.stats["reached"] == "tolerance" and not res.stats["analytic_shot_used"]
+    assert (
+        res.reached_goal
+        and res.stats["reached"] == "tolerance"
+        and not res.stats["analytic_shot_used"]
+    )
     assert np.linalg.norm(res.path.xy[-1] - np.array([26.0, 30.0])) <= 0.75 + 1e-9
     assert abs(math.remainder(res.path.yaw[-1] - gyaw, 2 * math.pi)) <= math.radians(5.0) + 1e-9
     _assert_feasible(grid, res.path)
@@ -221,7 +281,10 @@ def test_goal_by_tolerance_without_analytic_expansion():
 def test_timeout_returns_partial_path_and_no_path():
     scn = load_scenario("seed-field")
     res = plan_hybrid_astar(
-        scn.grid, scn.start, scn.goal, HybridAStarOptions(max_expansions=30, analytic_expansion=False),
+        scn.grid,
+        scn.start,
+        scn.goal,
+        HybridAStarOptions(max_expansions=30, analytic_expansion=False),
         heading=scn.heading,
     )
     assert res.status is Status.TIMEOUT and res.stats["limit"] == "max_expansions"
@@ -229,8 +292,11 @@ def test_timeout_returns_partial_path_and_no_path():
     assert np.allclose(res.path.xy[0], scn.start)
     _assert_feasible(scn.grid, res.path)
     timed = plan_hybrid_astar(
-        scn.grid, scn.start, scn.goal, HybridAStarOptions(max_time_s=0.003, analytic_expansion=False,
-                                                          heuristic_weight=1.0), heading=scn.heading,
+        scn.grid,
+        scn.start,
+        scn.goal,
+        HybridAStarOptions(max_time_s=0.003, analytic_expansion=False, heuristic_weight=1.0),
+        heading=scn.heading,
     )
     assert timed.status in (Status.TIMEOUT, Status.APPROXIMATE) and timed.path is not None
     if timed.status is Status.TIMEOUT:
@@ -241,9 +307,14 @@ def test_timeout_returns_partial_path_and_no_path():
     grid = GridMap(cost, 1.0)
     res = plan_hybrid_astar(grid, (5.0, 5.0), (20.5, 20.5), heading=0.0, goal_heading=0.0)
     assert res.status is Status.NO_PATH and res.path is None and math.isinf(res.cost)
-    none = plan_hybrid_astar(grid, (5.0, 5.0), (20.5, 20.5), HybridAStarOptions(obstacle_heuristic="none",
-                                                                                analytic_expansion=False),
-                             heading=0.0, goal_heading=0.0)
+    none = plan_hybrid_astar(
+        grid,
+        (5.0, 5.0),
+        (20.5, 20.5),
+        HybridAStarOptions(obstacle_heuristic="none", analytic_expansion=False),
+        heading=0.0,
+        goal_heading=0.0,
+    )
     assert none.status is Status.NO_PATH and none.expansions > 100
 
 
@@ -255,7 +326,10 @@ def test_lazy_cost_to_go_equals_full_field_and_all_modes_plan():
     res = {}
     for mode in ("lazy", "full", "none"):
         res[mode] = plan_hybrid_astar(
-            grid, scn.start, scn.goal, HybridAStarOptions(obstacle_heuristic=mode, max_expansions=200000),
+            grid,
+            scn.start,
+            scn.goal,
+            HybridAStarOptions(obstacle_heuristic=mode, max_expansions=200000),
             heading=scn.heading,
         )
         assert res[mode].reached_goal
@@ -281,14 +355,22 @@ def test_bad_input():
     with pytest.raises(GoalBlocked, match="footprint"):
         plan_hybrid_astar(grid, (3.0, 3.0), (9.5, 10.5), heading=0.0, goal_heading=0.0)
     with pytest.raises(StartBlocked, match="footprint"):
-        plan_hybrid_astar(grid, (0.1, 5.0), (3.0, 3.0), heading=0.0, goal_heading=0.0)  # body off the map
+        plan_hybrid_astar(
+            grid, (0.1, 5.0), (3.0, 3.0), heading=0.0, goal_heading=0.0
+        )  # body off the map
     with pytest.raises(OutOfBounds):
         plan_hybrid_astar(grid, (30.0, 5.0), (3.0, 3.0))
     for kw, name in (
-        ({"n_steer": 4}, "n_steer"), ({"n_headings": 3}, "n_headings"), ({"motion_model": "bicycle"}, "motion_model"),
-        ({"reverse_penalty": 0.5}, "reverse_penalty"), ({"heuristic_weight": 0.9}, "heuristic_weight"),
-        ({"goal_heading_mode": "north"}, "goal_heading_mode"), ({"obstacle_heuristic": "fast"}, "obstacle_heuristic"),
-        ({"max_time_s": 0}, "max_time_s"), ({"smooth": "yes"}, "smooth"), ({"gear_change_penalty_m": -1}, "gear_change"),
+        ({"n_steer": 4}, "n_steer"),
+        ({"n_headings": 3}, "n_headings"),
+        ({"motion_model": "bicycle"}, "motion_model"),
+        ({"reverse_penalty": 0.5}, "reverse_penalty"),
+        ({"heuristic_weight": 0.9}, "heuristic_weight"),
+        ({"goal_heading_mode": "north"}, "goal_heading_mode"),
+        ({"obstacle_heuristic": "fast"}, "obstacle_heuristic"),
+        ({"max_time_s": 0}, "max_time_s"),
+        ({"smooth": "yes"}, "smooth"),
+        ({"gear_change_penalty_m": -1}, "gear_change"),
         ({"motion_model": "reeds-shepp", "reverse": False}, "reverse"),
     ):
         with pytest.raises(InvalidParameter, match=name):
@@ -316,6 +398,8 @@ def test_runs_without_jit():
         "print('ok')\n"
     )
     env = dict(os.environ, NUMBA_DISABLE_JIT="1")
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=240)
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=240
+    )
     assert out.returncode == 0, out.stderr[-2000:]
     assert "ok" in out.stdout

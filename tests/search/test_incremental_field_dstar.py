@@ -108,7 +108,9 @@ def test_lattice_repairs_match_full_rebuilds():
         e = inc._engine
         np.testing.assert_array_equal(e.usable, usable_nodes(e.cell, e.WN, e.HN))
         seed_now = np.full_like(e.seed, np.inf)
-        FI.compute_seed(e.cell, e.usable, e.WN, e.gx, e.gy, seed_now, np.empty(len(e.seed), dtype=np.int32))
+        FI.compute_seed(
+            e.cell, e.usable, e.WN, e.gx, e.gy, seed_now, np.empty(len(e.seed), dtype=np.int32)
+        )
         np.testing.assert_array_equal(e.seed, seed_now)
         ny, nx = inc.grid.shape
         cell = np.full((ny + 3, nx + 3), np.inf)
@@ -165,7 +167,9 @@ def test_small_change_expands_a_small_fraction_of_a_fresh_plan():
     d = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
     pos = xy[np.searchsorted(d, 5.0)]  # drove about 5 m
     c = np.floor(xy[np.searchsorted(d, 15.0)]).astype(int)  # obstacle about 10 m ahead
-    inc.update(np.array([[c[0] + dx, c[1] + dy] for dx in range(-1, 2) for dy in range(-1, 2)]), np.inf)
+    inc.update(
+        np.array([[c[0] + dx, c[1] + dy] for dx in range(-1, 2) for dy in range(-1, 2)]), np.inf
+    )
     res = inc.plan(pos)
     fresh = _assert_same(inc, res, pos, goal)
     assert res.expansions < 0.3 * fresh.expansions
@@ -206,7 +210,13 @@ f = plan_field_dstar(inc.grid, (2.0, 2.5), (8.3, 8.6))
 print(json.dumps([r.cost, f.cost, r.stats["g_start"], f.stats["g_start"]]))
 """
     env = dict(os.environ, NUMBA_DISABLE_JIT="1")
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300
+    )
     assert out.returncode == 0, out.stderr
     rc, fc, rg, fg = json.loads(out.stdout.strip().splitlines()[-1])
-    assert math.isfinite(rc) and rc == pytest.approx(fc, rel=1e-9) and rg == pytest.approx(fg, rel=1e-9)
+    assert (
+        math.isfinite(rc)
+        and rc == pytest.approx(fc, rel=1e-9)
+        and rg == pytest.approx(fg, rel=1e-9)
+    )

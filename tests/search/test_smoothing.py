@@ -165,4 +165,6 @@ def test_bad_options_name_the_option(kwargs, field):
 
 def test_options_carry_the_astar_fields():
     o = AStarSmoothOptions(heuristic_weight=2.0, max_expansions=10, jump_points=False)
-    assert o.astar_options() == AStarOptions(heuristic_weight=2.0, max_expansions=10, jump_points="never")
+    assert o.astar_options() == AStarOptions(
+        heuristic_weight=2.0, max_expansions=10, jump_points="never"
+    )

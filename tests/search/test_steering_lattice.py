@@ -98,7 +98,9 @@ def test_lattice_directions_delta6():
 
 def test_helpers():
     assert turn_penalty_from_steering_weight(15.0) == pytest.approx(180.0 / (15.0 * math.pi))
-    assert SteeringLatticeOptions().turn_penalty_per_rad == pytest.approx(turn_penalty_from_steering_weight(15.0))
+    assert SteeringLatticeOptions().turn_penalty_per_rad == pytest.approx(
+        turn_penalty_from_steering_weight(15.0)
+    )
     # Chord L on radius R turns 2 asin(L / 2R): the quad (2.1 m) over 1 m turns 27.5 deg.
     assert heading_change_limit_deg(2.1, 1.0) == pytest.approx(math.degrees(2 * math.asin(1 / 4.2)))
     assert heading_change_limit_deg(1.0, 5.0) == pytest.approx(180.0)
@@ -109,7 +111,9 @@ def test_helpers():
 # ---------------------------------------------------------------------------- the scenarios
 def test_seed_field_found_and_drivable():
     scn = load_scenario("seed-field")
-    res = plan_steering_lattice(scn.grid, scn.start, scn.goal, heading=scn.heading, vehicle=scn.vehicle)
+    res = plan_steering_lattice(
+        scn.grid, scn.start, scn.goal, heading=scn.heading, vehicle=scn.vehicle
+    )
     # The default is weighted A* (w = 1.4) over the cost-to-go heuristic: bounded, not exact.
     assert res.status is Status.APPROXIMATE and res.stats["suboptimality_bound"] == 1.4
     check_drivable(scn.grid, res, scn.start, scn.goal, scn.heading)
@@ -118,7 +122,9 @@ def test_seed_field_found_and_drivable():
     check_drivable(scn.grid, best, scn.start, scn.goal, scn.heading)
     assert best.stats["objective"] <= res.stats["objective"] <= 1.4 * best.stats["objective"]
     # The optimum is the same with the Euclidean heuristic (both admissible) ...
-    eu = plan_steering_lattice(scn.grid, scn.start, scn.goal, OPTIMAL(heuristic="euclidean"), heading=scn.heading)
+    eu = plan_steering_lattice(
+        scn.grid, scn.start, scn.goal, OPTIMAL(heuristic="euclidean"), heading=scn.heading
+    )
     assert eu.stats["objective"] == pytest.approx(best.stats["objective"], rel=1e-9)
     # ... which expands far more states; the bound at the start lies between the two.
     assert best.expansions < 0.5 * eu.expansions and res.expansions < 0.05 * eu.expansions
@@ -181,13 +187,16 @@ def test_u_turn_goal_heading_no_path_when_the_room_is_too_short():
     assert 24.0 - 21.0 < _min_rise_to_north(6, 22.5, 10.0) < scn.goal[1] + 0.5 - 21.0
     near = (scn.goal[0], 23.5)
     for opts in (SteeringLatticeOptions(), OPTIMAL(heuristic="euclidean")):
-        res = plan_steering_lattice(scn.grid, scn.start, near, opts, heading=scn.heading, goal_heading=scn.goal_heading)
+        res = plan_steering_lattice(
+            scn.grid, scn.start, near, opts, heading=scn.heading, goal_heading=scn.goal_heading
+        )
         assert res.status is Status.NO_PATH and res.path is None and math.isinf(res.cost)
         # Exhaustive: most of the free cells x 48 headings were expanded before giving up.
         assert res.expansions > 0.8 * (scn.grid.lethal.size - scn.grid.lethal.sum()) * 48
         assert "goal_heading" in res.stats["reason"]
-    res = plan_steering_lattice(scn.grid, scn.start, scn.goal, OPTIMAL(), heading=scn.heading,
-                                goal_heading=scn.goal_heading)
+    res = plan_steering_lattice(
+        scn.grid, scn.start, scn.goal, OPTIMAL(), heading=scn.heading, goal_heading=scn.goal_heading
+    )
     assert res.status is Status.EXACT
     check_drivable(scn.grid, res, scn.start, scn.goal, scn.heading)
     assert res.stats["goal_heading_error_deg"] <= 10.0 + EPS
@@ -210,7 +219,9 @@ def test_u_turn_without_goal_heading_drives_a_loop():
 def test_u_turn_wide_goal_heading_tolerance_found():
     scn = load_scenario("u-turn")
     opts = OPTIMAL(goal_heading_tolerance_deg=60.0)
-    res = plan_steering_lattice(scn.grid, scn.start, scn.goal, opts, heading=scn.heading, goal_heading=scn.goal_heading)
+    res = plan_steering_lattice(
+        scn.grid, scn.start, scn.goal, opts, heading=scn.heading, goal_heading=scn.goal_heading
+    )
     assert res.status is Status.EXACT
     check_drivable(scn.grid, res, scn.start, scn.goal, scn.heading)
     assert res.stats["goal_heading_error_deg"] <= 60.0 + EPS
@@ -267,7 +278,9 @@ def test_diagonal_gap_between_lethal_cells_is_not_crossed():
     for k in range(12):
         c[k, 11 - k] = np.inf  # an anti-diagonal wall of corner-touching cells
     grid = GridMap(c)
-    res = plan_steering_lattice(grid, (1.0, 1.0), (10.5, 10.5), SteeringLatticeOptions(delta=2), heading=0.78)
+    res = plan_steering_lattice(
+        grid, (1.0, 1.0), (10.5, 10.5), SteeringLatticeOptions(delta=2), heading=0.78
+    )
     assert res.status is Status.NO_PATH
 
 
@@ -303,10 +316,18 @@ def test_open_map_length_near_dubins():
 def test_turn_penalty_reduces_turning():
     scn = load_scenario("seed-field")
     free = plan_steering_lattice(
-        scn.grid, scn.start, scn.goal, SteeringLatticeOptions(turn_penalty_per_rad=0.0), heading=scn.heading
+        scn.grid,
+        scn.start,
+        scn.goal,
+        SteeringLatticeOptions(turn_penalty_per_rad=0.0),
+        heading=scn.heading,
     )
     stiff = plan_steering_lattice(
-        scn.grid, scn.start, scn.goal, SteeringLatticeOptions(turn_penalty_per_rad=50.0), heading=scn.heading
+        scn.grid,
+        scn.start,
+        scn.goal,
+        SteeringLatticeOptions(turn_penalty_per_rad=50.0),
+        heading=scn.heading,
     )
     for res in (free, stiff):
         check_drivable(scn.grid, res, scn.start, scn.goal, scn.heading)
@@ -323,7 +344,9 @@ def test_vehicle_derived_limit_and_uniform_bins():
     grid = GridMap(np.ones((30, 30)), resolution=0.5)
     car = Vehicle()
     opts = OPTIMAL(max_heading_change_deg=None, n_heading_bins=36)
-    res = plan_steering_lattice(grid, (2.0, 2.0), (12.0, 3.0), opts, heading=math.pi / 2, vehicle=car)
+    res = plan_steering_lattice(
+        grid, (2.0, 2.0), (12.0, 3.0), opts, heading=math.pi / 2, vehicle=car
+    )
     lim = heading_change_limit_deg(car.min_turn_radius, 0.5)
     assert res.stats["max_heading_change_deg"] == pytest.approx(lim)
     assert res.stats["n_heading_bins"] == 36
@@ -339,7 +362,9 @@ def test_start_inside_goal_disc():
     assert res.status is Status.EXACT and len(res.path) == 1 and res.cost == 0.0
     # With a goal heading the start heading does not match, a step (a loop) is needed.
     big = GridMap(np.ones((20, 20)))
-    res = plan_steering_lattice(big, (10.0, 10.0), (10.2, 10.1), OPTIMAL(), heading=0.0, goal_heading=math.pi)
+    res = plan_steering_lattice(
+        big, (10.0, 10.0), (10.2, 10.1), OPTIMAL(), heading=0.0, goal_heading=math.pi
+    )
     assert res.status is Status.EXACT and len(res.path) > 8
     check_drivable(big, res, (10.0, 10.0), (10.2, 10.1), 0.0)
 
@@ -347,9 +372,17 @@ def test_start_inside_goal_disc():
 def test_limits_timeout():
     scn = load_scenario("seed-field")
     res = plan_steering_lattice(
-        scn.grid, scn.start, scn.goal, SteeringLatticeOptions(max_expansions=500), heading=scn.heading
+        scn.grid,
+        scn.start,
+        scn.goal,
+        SteeringLatticeOptions(max_expansions=500),
+        heading=scn.heading,
     )
-    assert res.status is Status.TIMEOUT and res.expansions == 500 and res.stats["limit"] == "max_expansions"
+    assert (
+        res.status is Status.TIMEOUT
+        and res.expansions == 500
+        and res.stats["limit"] == "max_expansions"
+    )
     assert np.allclose(res.path.xy[0], scn.start)
     assert heading_changes_deg(res, scn.heading).max() <= 22.5 + EPS
     res = plan_steering_lattice(
@@ -361,19 +394,35 @@ def test_limits_timeout():
 # ---------------------------------------------------------------------------- the oracle
 @pytest.mark.parametrize(
     "seed,delta,penalty,goal_heading",
-    [(1, 3, 0.0, None), (4, 3, 1.0, None), (1, 4, 0.5, 0.3), (6, 5, 0.0, 0.9), (8, 4, 2.0, None), (9, 6, 0.3, 1.2)],
+    [
+        (1, 3, 0.0, None),
+        (4, 3, 1.0, None),
+        (1, 4, 0.5, 0.3),
+        (6, 5, 0.0, 0.9),
+        (8, 4, 2.0, None),
+        (9, 6, 0.3, 1.2),
+    ],
 )
 def test_agrees_with_reference(seed, delta, penalty, goal_heading):
     c = random_map(seed, shape=(12, 14), density=0.1)
     grid = GridMap(c)
     start, goal, heading = (1.3, 1.6), (12.4, 10.5), 0.4
     opts = OPTIMAL(
-        delta=delta, turn_penalty_per_rad=penalty, goal_heading_tolerance_deg=12.0, heuristic="euclidean"
+        delta=delta,
+        turn_penalty_per_rad=penalty,
+        goal_heading_tolerance_deg=12.0,
+        heuristic="euclidean",
     )
     res = plan_steering_lattice(grid, start, goal, opts, heading=heading, goal_heading=goal_heading)
     ref, ref_path = reference_steering_lattice(
-        c, start, goal, heading, delta=delta, turn_penalty_per_rad=penalty,
-        goal_heading=goal_heading, goal_heading_tolerance_deg=12.0,
+        c,
+        start,
+        goal,
+        heading,
+        delta=delta,
+        turn_penalty_per_rad=penalty,
+        goal_heading=goal_heading,
+        goal_heading_tolerance_deg=12.0,
     )
     assert ref_path is not None  # these cases have a drivable path (NO_PATH is tested elsewhere)
     assert res.status is Status.EXACT
@@ -386,9 +435,17 @@ def test_reference_with_kernel_segment_on_uniform_obstacles():
     c[3:7, 5] = np.inf
     c[6, 5:9] = np.inf
     start, goal = (1.5, 4.5), (10.5, 4.5)
-    res = plan_steering_lattice(GridMap(c), start, goal, OPTIMAL(delta=3, heuristic="euclidean"), heading=0.0)
+    res = plan_steering_lattice(
+        GridMap(c), start, goal, OPTIMAL(delta=3, heuristic="euclidean"), heading=0.0
+    )
     ref, _ = reference_steering_lattice(
-        c, start, goal, 0.0, delta=3, turn_penalty_per_rad=turn_penalty_from_steering_weight(15.0), segment=segment_cost
+        c,
+        start,
+        goal,
+        0.0,
+        delta=3,
+        turn_penalty_per_rad=turn_penalty_from_steering_weight(15.0),
+        segment=segment_cost,
     )
     assert res.status is Status.EXACT
     assert res.stats["objective"] == pytest.approx(ref, rel=1e-9)
@@ -405,7 +462,9 @@ def test_no_jit_subprocess_matches():
         "print(json.dumps([r.status.value, r.stats['objective'], r.path.xy.tolist()]))\n"
     )
     env = dict(os.environ, NUMBA_DISABLE_JIT="1")
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120
+    )
     assert out.returncode == 0, out.stderr
     status, objective, xy = json.loads(out.stdout.strip().splitlines()[-1])
     c = np.ones((10, 12))
@@ -502,7 +561,10 @@ def test_cost_to_go_bound_is_consistent_along_segments(seed):
     assert checked > 500
     for _ in range(200):
         r, t = 0.5 * math.sqrt(rng.random()), rng.uniform(0, 2 * math.pi)
-        assert lattice_heuristic_at(fa, fbc, fbm, goal[0] + r * math.cos(t), goal[1] + r * math.sin(t)) <= 0.0
+        assert (
+            lattice_heuristic_at(fa, fbc, fbm, goal[0] + r * math.cos(t), goal[1] + r * math.sin(t))
+            <= 0.0
+        )
 
 
 def test_cost_to_go_bound_uniform_field_ratio():
@@ -536,7 +598,9 @@ def test_turn_bound_consistent_and_zero_in_disc():
         assert bp <= turn + bq + 1e-12
     assert turn_bound(0.1, 0.2, math.hypot(0.1, 0.2), 3.0, 0.5, 1.0) == 0.0
     # Facing away from a far goal: almost pi to turn.
-    assert turn_bound(100.0, 0.0, 100.0, math.pi - 1e-12, 0.5, 2.0) == pytest.approx(2.0 * (math.pi - math.asin(0.005)))
+    assert turn_bound(100.0, 0.0, 100.0, math.pi - 1e-12, 0.5, 2.0) == pytest.approx(
+        2.0 * (math.pi - math.asin(0.005))
+    )
 
 
 @pytest.mark.parametrize("seed", range(8))
@@ -552,9 +616,16 @@ def test_cost_to_go_bound_below_lattice_optimum(seed):
         start = (float(rng.uniform(0.5, 3.0)), float(rng.uniform(0.5, 3.0)))
         heading = float(rng.uniform(-math.pi, math.pi))
         pen = float(rng.choice([0.0, 1.0, 3.0]))
-        eu = plan_steering_lattice(grid, start, goal, OPTIMAL(heuristic="euclidean", turn_penalty_per_rad=pen),
-                                   heading=heading)
-        ctg = plan_steering_lattice(grid, start, goal, OPTIMAL(turn_penalty_per_rad=pen), heading=heading)
+        eu = plan_steering_lattice(
+            grid,
+            start,
+            goal,
+            OPTIMAL(heuristic="euclidean", turn_penalty_per_rad=pen),
+            heading=heading,
+        )
+        ctg = plan_steering_lattice(
+            grid, start, goal, OPTIMAL(turn_penalty_per_rad=pen), heading=heading
+        )
         assert (eu.path is None) == (ctg.path is None)
         if eu.path is None:
             continue
@@ -564,7 +635,9 @@ def test_cost_to_go_bound_below_lattice_optimum(seed):
         assert bound.shape == () and bound <= ctg.stats["heuristic_at_start"] + 1e-12
 
 
-@pytest.mark.parametrize("seed,delta,penalty,goal_heading", [(1, 3, 0.0, None), (4, 4, 1.0, 0.3), (9, 6, 0.3, None)])
+@pytest.mark.parametrize(
+    "seed,delta,penalty,goal_heading", [(1, 3, 0.0, None), (4, 4, 1.0, 0.3), (9, 6, 0.3, None)]
+)
 def test_cost_to_go_agrees_with_reference(seed, delta, penalty, goal_heading):
     """The kernel's cost-to-go search is the oracle's search with the same heuristic."""
     c = random_map(seed, shape=(12, 14), density=0.1)
@@ -585,8 +658,15 @@ def test_cost_to_go_agrees_with_reference(seed, delta, penalty, goal_heading):
     opts = OPTIMAL(delta=delta, turn_penalty_per_rad=penalty, goal_heading_tolerance_deg=12.0)
     res = plan_steering_lattice(grid, start, goal, opts, heading=heading, goal_heading=goal_heading)
     ref, ref_path = reference_steering_lattice(
-        c, start, goal, heading, delta=delta, turn_penalty_per_rad=penalty,
-        goal_heading=goal_heading, goal_heading_tolerance_deg=12.0, heuristic=h,
+        c,
+        start,
+        goal,
+        heading,
+        delta=delta,
+        turn_penalty_per_rad=penalty,
+        goal_heading=goal_heading,
+        goal_heading_tolerance_deg=12.0,
+        heuristic=h,
     )
     assert ref_path is not None and res.status is Status.EXACT
     assert res.stats["objective"] == pytest.approx(ref, rel=1e-9)
@@ -598,7 +678,10 @@ def test_weighted_default_within_its_bound(seed):
     rng = np.random.default_rng(seed)
     c = random_map(seed, shape=(30, 34), density=0.06, clear=5)
     grid = GridMap(c)
-    start, goal = (2.0 + rng.random(), 2.0 + rng.random()), (31.0 + rng.random(), 27.0 + rng.random())
+    start, goal = (
+        (2.0 + rng.random(), 2.0 + rng.random()),
+        (31.0 + rng.random(), 27.0 + rng.random()),
+    )
     heading = float(rng.uniform(-1.0, 2.0))
     w = plan_steering_lattice(grid, start, goal, heading=heading)
     best = plan_steering_lattice(grid, start, goal, OPTIMAL(), heading=heading)
@@ -612,8 +695,13 @@ def test_cost_to_go_prunes_an_unreachable_goal():
     c = np.ones((30, 30))
     c[18:27, 18] = c[18:27, 26] = c[18, 18:27] = c[26, 18:27] = np.inf
     grid = GridMap(c)
-    assert lattice_cost_to_go_bound(grid, (22.5, 22.5), [(2.5, 2.5), (22.0, 21.0)]).tolist()[0] == math.inf
+    assert (
+        lattice_cost_to_go_bound(grid, (22.5, 22.5), [(2.5, 2.5), (22.0, 21.0)]).tolist()[0]
+        == math.inf
+    )
     res = plan_steering_lattice(grid, (2.5, 2.5), (22.5, 22.5), heading=0.0)
-    eu = plan_steering_lattice(grid, (2.5, 2.5), (22.5, 22.5), OPTIMAL(heuristic="euclidean"), heading=0.0)
+    eu = plan_steering_lattice(
+        grid, (2.5, 2.5), (22.5, 22.5), OPTIMAL(heuristic="euclidean"), heading=0.0
+    )
     assert res.status is Status.NO_PATH and eu.status is Status.NO_PATH
     assert res.expansions == 1 < eu.expansions

@@ -31,7 +31,9 @@ IDS = ["theta", "lazy"]
 
 
 def _kernel_segment(c, x0, y0, x1, y1):
-    return segment_cost(np.ascontiguousarray(c, dtype=np.float64), float(x0), float(y0), float(x1), float(y1))
+    return segment_cost(
+        np.ascontiguousarray(c, dtype=np.float64), float(x0), float(y0), float(x1), float(y1)
+    )
 
 
 def _random_case(rng, lethal_max=0.4, integer=False):
@@ -80,7 +82,11 @@ def test_kernel_matches_reference_search_logic():
     """With the same segment integrator the kernel and the plain-Python Theta* agree exactly."""
     for c, grid, s, t, res in _cases(11, 60):
         for w in (1.0, 2.0):
-            r = res if w == 1.0 else plan_theta_star(grid, s, t, ThetaStarOptions(heuristic_weight=w))
+            r = (
+                res
+                if w == 1.0
+                else plan_theta_star(grid, s, t, ThetaStarOptions(heuristic_weight=w))
+            )
             rc, rp = reference_theta_star(c, s, t, w, segment=_kernel_segment)
             if math.isinf(rc):
                 assert r.status is Status.NO_PATH
@@ -163,7 +169,10 @@ def test_goes_round_an_obstacle_on_its_corners(planner):
     # Optimal any-angle path: via the corners (4, 8) and (6, 8) (or (4, 2), (6, 2)).
     best = 2 * math.hypot(2.0, 3.0) + 2.0
     assert res.cost == pytest.approx(best, rel=1e-12)
-    assert {tuple(p) for p in res.path.xy[1:-1]} in ({(4.0, 8.0), (6.0, 8.0)}, {(4.0, 2.0), (6.0, 2.0)})
+    assert {tuple(p) for p in res.path.xy[1:-1]} in (
+        {(4.0, 8.0), (6.0, 8.0)},
+        {(4.0, 2.0), (6.0, 2.0)},
+    )
 
 
 @pytest.mark.parametrize("planner", PLANNERS, ids=IDS)
@@ -220,7 +229,9 @@ def test_heuristic_weight_stays_near_unweighted_cost(planner):
     n, exp1, expw = 0, 0, 0
     while n < 40:
         c, s, t = _random_case(rng, lethal_max=0.3)
-        c = np.where(np.isinf(c), np.inf, np.repeat(np.repeat(c, 2, 0), 2, 1)[: c.shape[0], : c.shape[1]])
+        c = np.where(
+            np.isinf(c), np.inf, np.repeat(np.repeat(c, 2, 0), 2, 1)[: c.shape[0], : c.shape[1]]
+        )
         grid = GridMap(c)
         try:
             r1 = planner(grid, s, t)
@@ -339,7 +350,9 @@ def test_runs_without_jit():
         """
     )
     env = dict(os.environ, NUMBA_DISABLE_JIT="1")
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120
+    )
     assert out.returncode == 0, out.stderr
     jit = [plan_theta_star, plan_lazy_theta_star]
     c = np.ones((6, 7))

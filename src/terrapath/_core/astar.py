@@ -113,8 +113,21 @@ def build_move_mask(free, W, H):
 
 @njit(cache=True, nogil=True)
 def _astar_search_run(
-    hcost, mask, W, goal, hscale, g, parent, stamp, open_tag,
-    keys, ties, items, state, fstate, limit,
+    hcost,
+    mask,
+    W,
+    goal,
+    hscale,
+    g,
+    parent,
+    stamp,
+    open_tag,
+    keys,
+    ties,
+    items,
+    state,
+    fstate,
+    limit,
 ):
     """The search loop of :func:`astar_search`; stops with GROW when the heap is nearly full."""
     off, step, dx, dy = move_offsets(W)
@@ -191,8 +204,21 @@ def _astar_search_run(
 
 @njit(cache=True, nogil=True)
 def astar_search(
-    hcost, mask, W, goal, hscale, g, parent, stamp, open_tag,
-    keys, ties, items, state, fstate, limit,
+    hcost,
+    mask,
+    W,
+    goal,
+    hscale,
+    g,
+    parent,
+    stamp,
+    open_tag,
+    keys,
+    ties,
+    items,
+    state,
+    fstate,
+    limit,
 ):
     """Run (or resume) A* for at most ``limit`` expansions.
 
@@ -235,8 +261,21 @@ def astar_search(
     stop = state[1] + limit
     while True:
         _astar_search_run(
-            hcost, mask, W, goal, hscale, g, parent, stamp, open_tag,
-            keys, ties, items, state, fstate, stop - state[1],
+            hcost,
+            mask,
+            W,
+            goal,
+            hscale,
+            g,
+            parent,
+            stamp,
+            open_tag,
+            keys,
+            ties,
+            items,
+            state,
+            fstate,
+            stop - state[1],
         )
         if state[3] != GROW:
             return keys, ties, items

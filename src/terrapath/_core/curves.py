@@ -512,8 +512,12 @@ def _segments(f, backward, t, u, v):
 
 
 #: base formula -> RS_TYPES pattern (forward read, reflected), and for the backwards read
-_PATTERN = np.array([[14, 15], [12, 13], [0, 1], [2, 3], [2, 3], [4, 5], [8, 9], [16, 17]], dtype=np.int64)
-_PATTERN_BACK = np.array([[0, 0], [0, 0], [0, 1], [0, 0], [0, 0], [6, 7], [10, 11], [0, 0]], dtype=np.int64)
+_PATTERN = np.array(
+    [[14, 15], [12, 13], [0, 1], [2, 3], [2, 3], [4, 5], [8, 9], [16, 17]], dtype=np.int64
+)
+_PATTERN_BACK = np.array(
+    [[0, 0], [0, 0], [0, 1], [0, 0], [0, 0], [6, 7], [10, 11], [0, 0]], dtype=np.int64
+)
 
 
 @njit(cache=True, nogil=True)
@@ -566,7 +570,11 @@ def rs_shortest_local(x, y, phi):
                 total = abs(s0) + abs(s1) + abs(s2) + abs(s3) + abs(s4)
                 if total < best:
                     best = total
-                    pat = _PATTERN_BACK[f, 1 if refl else 0] if back else _PATTERN[f, 1 if refl else 0]
+                    pat = (
+                        _PATTERN_BACK[f, 1 if refl else 0]
+                        if back
+                        else _PATTERN[f, 1 if refl else 0]
+                    )
                     bpat = pat
                     b0, b1, b2, b3, b4 = s0, s1, s2, s3, s4
     return bpat, b0, b1, b2, b3, b4, best

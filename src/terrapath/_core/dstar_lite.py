@@ -219,8 +219,27 @@ def refresh_mask(free, mask, W, H, x0, y0, x1, y1):
 
 @njit(cache=True, nogil=True)
 def update_cells(
-    hcost, free, mask, W, H, cells, half, goal, start, hscale, km, searched,
-    g, rhs, kc1, kc2, inq, keys, ties, items, size,
+    hcost,
+    free,
+    mask,
+    W,
+    H,
+    cells,
+    half,
+    goal,
+    start,
+    hscale,
+    km,
+    searched,
+    g,
+    rhs,
+    kc1,
+    kc2,
+    inq,
+    keys,
+    ties,
+    items,
+    size,
 ):
     """Apply new cell costs and repair ``rhs`` of every node whose edges changed.
 
@@ -298,7 +317,9 @@ def update_cells(
                 r = _best_rhs(s, hcost, mask, off, step, g)
                 if r != rhs[s]:
                     rhs[s] = r
-                    size = update_vertex(s, start, W, hscale, km, g, rhs, kc1, kc2, inq, keys, ties, items, size)
+                    size = update_vertex(
+                        s, start, W, hscale, km, g, rhs, kc1, kc2, inq, keys, ties, items, size
+                    )
     return size
 
 
@@ -309,12 +330,16 @@ def seed(goal, start, W, hscale, g, rhs, kc1, kc2, inq, keys, ties, items):
     Returns the heap size (1).
     """
     rhs[goal] = 0.0
-    return queue_push(keys, ties, items, 0, goal, hscale * _octile(goal, start, W), 0.0, kc1, kc2, inq)
+    return queue_push(
+        keys, ties, items, 0, goal, hscale * _octile(goal, start, W), 0.0, kc1, kc2, inq
+    )
 
 
 # ---------------------------------------------------------------------------- the search
 @njit(cache=True, nogil=True)
-def _search_run(hcost, mask, W, start, goal, hscale, km, g, rhs, kc1, kc2, inq, keys, ties, items, state, limit):
+def _search_run(
+    hcost, mask, W, start, goal, hscale, km, g, rhs, kc1, kc2, inq, keys, ties, items, state, limit
+):
     """The loop of :func:`search`; stops with GROW when the heap may overflow."""
     off, step, _dx, _dy = move_offsets(W)
     size = state[0]
@@ -374,7 +399,9 @@ def _search_run(hcost, mask, W, start, goal, hscale, km, g, rhs, kc1, kc2, inq, 
                 v = step[k] * (hu + hcost[s]) + ru
                 if v < rhs[s]:
                     rhs[s] = v
-                    size = update_vertex(s, start, W, hscale, km, g, rhs, kc1, kc2, inq, keys, ties, items, size)
+                    size = update_vertex(
+                        s, start, W, hscale, km, g, rhs, kc1, kc2, inq, keys, ties, items, size
+                    )
         else:
             # Under-consistent: g was too low; raise it to inf and repair the neighbours whose
             # rhs came through u (the same float expression, so the equality test is exact).
@@ -387,15 +414,21 @@ def _search_run(hcost, mask, W, start, goal, hscale, km, g, rhs, kc1, kc2, inq, 
                     continue
                 if rhs[s] == step[k] * (hu + hcost[s]) + gu:
                     rhs[s] = _best_rhs(s, hcost, mask, off, step, g)
-                    size = update_vertex(s, start, W, hscale, km, g, rhs, kc1, kc2, inq, keys, ties, items, size)
-            size = update_vertex(u, start, W, hscale, km, g, rhs, kc1, kc2, inq, keys, ties, items, size)
+                    size = update_vertex(
+                        s, start, W, hscale, km, g, rhs, kc1, kc2, inq, keys, ties, items, size
+                    )
+            size = update_vertex(
+                u, start, W, hscale, km, g, rhs, kc1, kc2, inq, keys, ties, items, size
+            )
     state[0] = size
     state[1] = expansions
     state[2] = status
 
 
 @njit(cache=True, nogil=True)
-def search(hcost, mask, W, start, goal, hscale, km, g, rhs, kc1, kc2, inq, keys, ties, items, state, limit):
+def search(
+    hcost, mask, W, start, goal, hscale, km, g, rhs, kc1, kc2, inq, keys, ties, items, state, limit
+):
     """The paper's ``ComputeShortestPath`` for at most ``limit`` expansions.
 
     Parameters
@@ -425,7 +458,22 @@ def search(hcost, mask, W, start, goal, hscale, km, g, rhs, kc1, kc2, inq, keys,
     stop = state[1] + limit
     while True:
         _search_run(
-            hcost, mask, W, start, goal, hscale, km, g, rhs, kc1, kc2, inq, keys, ties, items, state,
+            hcost,
+            mask,
+            W,
+            start,
+            goal,
+            hscale,
+            km,
+            g,
+            rhs,
+            kc1,
+            kc2,
+            inq,
+            keys,
+            ties,
+            items,
+            state,
             stop - state[1],
         )
         if state[2] != GROW:

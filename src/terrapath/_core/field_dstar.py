@@ -328,7 +328,9 @@ def usable_nodes(cell, WN, HN):
 @njit(cache=True, nogil=True, inline="always")
 def _edge(cell, g, n, e, s1, s2, cc, cb, cf):
     """:func:`edge_cost_guarded` of edge ``e`` of node ``n``."""
-    return edge_cost_guarded(g[n + s1[e]], g[n + s2[e]], cell[n + cc[e]], cell[n + cb[e]], cell[n + cf[e]])
+    return edge_cost_guarded(
+        g[n + s1[e]], g[n + s2[e]], cell[n + cc[e]], cell[n + cb[e]], cell[n + cf[e]]
+    )
 
 
 @njit(cache=True, nogil=True)
@@ -705,7 +707,26 @@ def start_margin(cell, WN, sx, sy, hw):
 
 
 @njit(cache=True, nogil=True)
-def search(cell, usable, WN, sx, sy, gx, gy, hw, reopen, g, rhs, keys, ties, items, pos, state, fstate, limit):
+def search(
+    cell,
+    usable,
+    WN,
+    sx,
+    sy,
+    gx,
+    gy,
+    hw,
+    reopen,
+    g,
+    rhs,
+    keys,
+    ties,
+    items,
+    pos,
+    state,
+    fstate,
+    limit,
+):
     """Run (or resume) the backward Field D* search for at most ``limit`` expansions.
 
     Parameters

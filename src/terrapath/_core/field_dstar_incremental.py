@@ -166,7 +166,9 @@ def compute_seed(cell, usable, WN, gx, gy, seed, pos):
 
 
 @njit(cache=True, nogil=True)
-def queue_goal(cell, usable, seed, WN, gx, gy, sx, sy, hw, km, g, rhs, kc1, kc2, inq, keys, ties, items, size):
+def queue_goal(
+    cell, usable, seed, WN, gx, gy, sx, sy, hw, km, g, rhs, kc1, kc2, inq, keys, ties, items, size
+):
     """Re-evaluate ``rhs`` of the goal's corners and (re-)queue them. Returns the heap size.
 
     With ``g = rhs = +inf`` everywhere this is D* Lite's ``Initialize``; after the seeds changed it
@@ -181,14 +183,38 @@ def queue_goal(cell, usable, seed, WN, gx, gy, sx, sy, hw, km, g, rhs, kc1, kc2,
             r = _rhs_of(n, cell, usable, seed, g, s1, s2, cc, cb, cf)
             if r != rhs[n]:
                 rhs[n] = r
-                size = _update_vertex(n, WN, sx, sy, hw, km, g, rhs, kc1, kc2, inq, keys, ties, items, size)
+                size = _update_vertex(
+                    n, WN, sx, sy, hw, km, g, rhs, kc1, kc2, inq, keys, ties, items, size
+                )
     return size
 
 
 @njit(cache=True, nogil=True)
 def update_cells(
-    cell, usable, seed, pos, WN, HN, cells, costs, gx, gy, sx, sy, hw, km, searched,
-    g, rhs, kc1, kc2, inq, keys, ties, items, size,
+    cell,
+    usable,
+    seed,
+    pos,
+    WN,
+    HN,
+    cells,
+    costs,
+    gx,
+    gy,
+    sx,
+    sy,
+    hw,
+    km,
+    searched,
+    g,
+    rhs,
+    kc1,
+    kc2,
+    inq,
+    keys,
+    ties,
+    items,
+    size,
 ):
     """Apply new cell costs and repair ``rhs`` of every node whose interpolated cost may change.
 
@@ -268,17 +294,59 @@ def update_cells(
                 r = _rhs_of(n, cell, usable, seed, g, s1, s2, cc, cb, cf)
                 if r != rhs[n]:
                     rhs[n] = r
-                    size = _update_vertex(n, WN, sx, sy, hw, km, g, rhs, kc1, kc2, inq, keys, ties, items, size)
+                    size = _update_vertex(
+                        n, WN, sx, sy, hw, km, g, rhs, kc1, kc2, inq, keys, ties, items, size
+                    )
     if near_goal:
-        size = queue_goal(cell, usable, seed, WN, gx, gy, sx, sy, hw, km, g, rhs, kc1, kc2, inq, keys, ties, items, size)
+        size = queue_goal(
+            cell,
+            usable,
+            seed,
+            WN,
+            gx,
+            gy,
+            sx,
+            sy,
+            hw,
+            km,
+            g,
+            rhs,
+            kc1,
+            kc2,
+            inq,
+            keys,
+            ties,
+            items,
+            size,
+        )
     return size
 
 
 # ---------------------------------------------------------------------------- the search
 @njit(cache=True, nogil=True)
 def _search_run(
-    cell, usable, seed, WN, sx, sy, gx, gy, hw, km, margin,
-    g, rhs, kc1, kc2, inq, keys, ties, items, state, fstate, limit,
+    cell,
+    usable,
+    seed,
+    WN,
+    sx,
+    sy,
+    gx,
+    gy,
+    hw,
+    km,
+    margin,
+    g,
+    rhs,
+    kc1,
+    kc2,
+    inq,
+    keys,
+    ties,
+    items,
+    state,
+    fstate,
+    limit,
 ):
     """The loop of :func:`search`; stops with GROW when the heap may overflow."""
     s1, s2, cc, cb, cf, s1x, s1y, s2x, s2y, nb, _nbx, _nby, via = edge_tables(WN)
@@ -334,7 +402,9 @@ def _search_run(
                 val = update_from(cell, g, m, k, s1, s2, cc, cb, cf, via)
                 if val < rhs[m]:
                     rhs[m] = val
-                    size = _update_vertex(m, WN, sx, sy, hw, km, g, rhs, kc1, kc2, inq, keys, ties, items, size)
+                    size = _update_vertex(
+                        m, WN, sx, sy, hw, km, g, rhs, kc1, kc2, inq, keys, ties, items, size
+                    )
         else:
             # The neighbours whose rhs may have come through u (value via u with the old g
             # reaches their rhs) are re-evaluated in full once g[u] is raised.
@@ -354,10 +424,16 @@ def _search_run(
                 r = _rhs_of(m, cell, usable, seed, g, s1, s2, cc, cb, cf)
                 if r != rhs[m]:
                     rhs[m] = r
-                    size = _update_vertex(m, WN, sx, sy, hw, km, g, rhs, kc1, kc2, inq, keys, ties, items, size)
-            size = _update_vertex(u, WN, sx, sy, hw, km, g, rhs, kc1, kc2, inq, keys, ties, items, size)
+                    size = _update_vertex(
+                        m, WN, sx, sy, hw, km, g, rhs, kc1, kc2, inq, keys, ties, items, size
+                    )
+            size = _update_vertex(
+                u, WN, sx, sy, hw, km, g, rhs, kc1, kc2, inq, keys, ties, items, size
+            )
         if ilo <= uu <= ihi and jlo <= v <= jhi:
-            gstart = point_step(cell, g, WN, sx, sy, gx, gy, s1, s2, cc, cb, cf, s1x, s1y, s2x, s2y)[0]
+            gstart = point_step(
+                cell, g, WN, sx, sy, gx, gy, s1, s2, cc, cb, cf, s1x, s1y, s2x, s2y
+            )[0]
     state[0] = size
     state[1] = expansions
     state[2] = status
@@ -366,8 +442,28 @@ def _search_run(
 
 @njit(cache=True, nogil=True)
 def search(
-    cell, usable, seed, WN, sx, sy, gx, gy, hw, km, margin,
-    g, rhs, kc1, kc2, inq, keys, ties, items, state, fstate, limit,
+    cell,
+    usable,
+    seed,
+    WN,
+    sx,
+    sy,
+    gx,
+    gy,
+    hw,
+    km,
+    margin,
+    g,
+    rhs,
+    kc1,
+    kc2,
+    inq,
+    keys,
+    ties,
+    items,
+    state,
+    fstate,
+    limit,
 ):
     """Repair the node values until the start's cost is final, for at most ``limit`` expansions.
 
@@ -399,8 +495,28 @@ def search(
     stop = state[1] + limit
     while True:
         _search_run(
-            cell, usable, seed, WN, sx, sy, gx, gy, hw, km, margin,
-            g, rhs, kc1, kc2, inq, keys, ties, items, state, fstate, stop - state[1],
+            cell,
+            usable,
+            seed,
+            WN,
+            sx,
+            sy,
+            gx,
+            gy,
+            hw,
+            km,
+            margin,
+            g,
+            rhs,
+            kc1,
+            kc2,
+            inq,
+            keys,
+            ties,
+            items,
+            state,
+            fstate,
+            stop - state[1],
         )
         if state[2] != GROW:
             return keys, ties, items

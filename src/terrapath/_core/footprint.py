@@ -68,9 +68,7 @@ def _rect_box_dist(c, s, rear, front, hw, bx0, bx1, by0, by1):
         cxs[i] = us[i] * c - vs[i] * s
         cys[i] = us[i] * s + vs[i] * c
     # separating axis test: x, y (the box's axes), then the rectangle's own axes
-    separated = (
-        cxs.max() < bx0 or cxs.min() > bx1 or cys.max() < by0 or cys.min() > by1
-    )
+    separated = cxs.max() < bx0 or cxs.min() > bx1 or cys.max() < by0 or cys.min() > by1
     if not separated:
         bxs = (bx0, bx1, bx1, bx0)
         bys = (by0, by0, by1, by1)
@@ -165,7 +163,15 @@ def build_footprint_mask(rear, front, hw, n_headings, n_sub, n_sub_headings, mar
                             if mask[k, sy, sx, cy + M, cx + M]:
                                 continue
                             d = _rect_box_dist(
-                                c, s, rear, front, hw, cx - a - h, cx + 1.0 - a, cy - b - h, cy + 1.0 - b
+                                c,
+                                s,
+                                rear,
+                                front,
+                                hw,
+                                cx - a - h,
+                                cx + 1.0 - a,
+                                cy - b - h,
+                                cy + 1.0 - b,
                             )
                             if d <= reach:
                                 mask[k, sy, sx, cy + M, cx + M] = True

@@ -401,13 +401,46 @@ def _try_shot(cost, lethal, x, y, yaw, node_dir, h, fp, ip, fnh, fns, fstart, fd
 # ============================================================================ the search
 @njit(cache=True, nogil=True)
 def _run(
-    cost, lethal, pdx, pdy, pdbin, psteer, pdir, psamp,
-    fnh, fns, fstart, fdx, fdy,
-    fp, ip, hcost, bmask, hfield,
-    nxs, nys, nks, ngs, nfs, nhs, npar, nprim, nclosed,
-    hkeys, hvals, keys, ties, items,
-    bg, bstamp, bkeys, bties, bitems, bstate,
-    state, limit,
+    cost,
+    lethal,
+    pdx,
+    pdy,
+    pdbin,
+    psteer,
+    pdir,
+    psamp,
+    fnh,
+    fns,
+    fstart,
+    fdx,
+    fdy,
+    fp,
+    ip,
+    hcost,
+    bmask,
+    hfield,
+    nxs,
+    nys,
+    nks,
+    ngs,
+    nfs,
+    nhs,
+    npar,
+    nprim,
+    nclosed,
+    hkeys,
+    hvals,
+    keys,
+    ties,
+    items,
+    bg,
+    bstamp,
+    bkeys,
+    bties,
+    bitems,
+    bstate,
+    state,
+    limit,
 ):
     ny, nxm = cost.shape
     nh = pdx.shape[0]
@@ -490,7 +523,9 @@ def _run(
             if since >= interval:
                 since = 0
                 state[S_SHOTS] += 1
-                ok, syaw, scost = _try_shot(cost, lethal, x, y, yaw, node_dir, h, fp, ip, fnh, fns, fstart, fdx, fdy)
+                ok, syaw, scost = _try_shot(
+                    cost, lethal, x, y, yaw, node_dir, h, fp, ip, fnh, fns, fstart, fdx, fdy
+                )
                 if ok:
                     status = FOUND
                     found = node
@@ -519,8 +554,15 @@ def _run(
             for jj in range(S):
                 j = S - 1 - jj
                 if footprint_collides(
-                    lethal, x + psamp[k, p, j, 0], y + psamp[k, p, j, 1], psamp[k, p, j, 2],
-                    fnh, fns, fstart, fdx, fdy,
+                    lethal,
+                    x + psamp[k, p, j, 0],
+                    y + psamp[k, p, j, 1],
+                    psamp[k, p, j, 2],
+                    fnh,
+                    fns,
+                    fstart,
+                    fdx,
+                    fdy,
                 ):
                     hit = True
                     break
@@ -566,7 +608,17 @@ def _run(
                 cy = int(ey)
                 if h2d_mode == 1:
                     v, bkeys, bties, bitems = backward_value(
-                        hcost, bmask, W, target, minc, bg, bstamp, bkeys, bties, bitems, bstate,
+                        hcost,
+                        bmask,
+                        W,
+                        target,
+                        minc,
+                        bg,
+                        bstamp,
+                        bkeys,
+                        bties,
+                        bitems,
+                        bstate,
                         (cy + 1) * W + cx + 1,
                     )
                 else:
@@ -613,13 +665,47 @@ def _run(
 
 @njit(cache=True, nogil=True)
 def hybrid_search(
-    cost, lethal, pdx, pdy, pdbin, psteer, pdir, psamp,
-    fnh, fns, fstart, fdx, fdy,
-    fp, ip, hcost, bmask, hfield,
-    nxs, nys, nks, ngs, nfs, nhs, npar, nprim, nclosed,
-    hkeys, hvals, keys, ties, items,
-    bg, bstamp, bkeys, bties, bitems, bstate,
-    state, fstate, limit,
+    cost,
+    lethal,
+    pdx,
+    pdy,
+    pdbin,
+    psteer,
+    pdir,
+    psamp,
+    fnh,
+    fns,
+    fstart,
+    fdx,
+    fdy,
+    fp,
+    ip,
+    hcost,
+    bmask,
+    hfield,
+    nxs,
+    nys,
+    nks,
+    ngs,
+    nfs,
+    nhs,
+    npar,
+    nprim,
+    nclosed,
+    hkeys,
+    hvals,
+    keys,
+    ties,
+    items,
+    bg,
+    bstamp,
+    bkeys,
+    bties,
+    bitems,
+    bstate,
+    state,
+    fstate,
+    limit,
 ):
     """Run (or resume) Hybrid A* for at most ``limit`` expansions.
 
@@ -660,13 +746,46 @@ def hybrid_search(
         The backward heap arrays (new ones if they grew).
     """
     bkeys, bties, bitems, syaw, scost = _run(
-        cost, lethal, pdx, pdy, pdbin, psteer, pdir, psamp,
-        fnh, fns, fstart, fdx, fdy,
-        fp, ip, hcost, bmask, hfield,
-        nxs, nys, nks, ngs, nfs, nhs, npar, nprim, nclosed,
-        hkeys, hvals, keys, ties, items,
-        bg, bstamp, bkeys, bties, bitems, bstate,
-        state, limit,
+        cost,
+        lethal,
+        pdx,
+        pdy,
+        pdbin,
+        psteer,
+        pdir,
+        psamp,
+        fnh,
+        fns,
+        fstart,
+        fdx,
+        fdy,
+        fp,
+        ip,
+        hcost,
+        bmask,
+        hfield,
+        nxs,
+        nys,
+        nks,
+        ngs,
+        nfs,
+        nhs,
+        npar,
+        nprim,
+        nclosed,
+        hkeys,
+        hvals,
+        keys,
+        ties,
+        items,
+        bg,
+        bstamp,
+        bkeys,
+        bties,
+        bitems,
+        bstate,
+        state,
+        limit,
     )
     if state[S_BEST] >= 0:
         fstate[F_BEST_H] = nhs[state[S_BEST]]
@@ -764,8 +883,22 @@ def _point_ok(xs, ys, ox, oy, oyaw, i, kmax, ref_k, gear, lethal, fnh, fns, fsta
 
 @njit(cache=True, nogil=True)
 def smooth_segment(
-    xs, ys, yaws, gear, kmax, w_smooth, w_data, rounds, iters_per_round, tol,
-    lethal, fnh, fns, fstart, fdx, fdy,
+    xs,
+    ys,
+    yaws,
+    gear,
+    kmax,
+    w_smooth,
+    w_data,
+    rounds,
+    iters_per_round,
+    tol,
+    lethal,
+    fnh,
+    fns,
+    fstart,
+    fdx,
+    fdy,
 ):
     """Smooth one same-direction run of poses in place (cells); the two poses at each end stay.
 
@@ -833,7 +966,9 @@ def smooth_segment(
             for i in range(1, n - 1):
                 if bad[i] == 0:
                     continue
-                if _point_ok(xs, ys, ox, oy, oyaw, i, kmax, ref_k, gear, lethal, fnh, fns, fstart, fdx, fdy):
+                if _point_ok(
+                    xs, ys, ox, oy, oyaw, i, kmax, ref_k, gear, lethal, fnh, fns, fstart, fdx, fdy
+                ):
                     bad[i] = 0
                 else:
                     bad[i] = 2

@@ -99,8 +99,20 @@ def _jump_diagonal(free, q, dh, dv, goal):
 
 @njit(cache=True, nogil=True)
 def _jps_search_run(
-    free, W, goal, hweight, g, parent, stamp, open_tag,
-    keys, ties, items, state, fstate, limit,
+    free,
+    W,
+    goal,
+    hweight,
+    g,
+    parent,
+    stamp,
+    open_tag,
+    keys,
+    ties,
+    items,
+    state,
+    fstate,
+    limit,
 ):
     """The search loop of :func:`jps_search`; stops with GROW when the heap is nearly full."""
     closed_tag = open_tag + 1
@@ -231,8 +243,20 @@ def _jps_search_run(
 
 @njit(cache=True, nogil=True)
 def jps_search(
-    free, W, goal, hweight, g, parent, stamp, open_tag,
-    keys, ties, items, state, fstate, limit,
+    free,
+    W,
+    goal,
+    hweight,
+    g,
+    parent,
+    stamp,
+    open_tag,
+    keys,
+    ties,
+    items,
+    state,
+    fstate,
+    limit,
 ):
     """Run (or resume) jump point search for at most ``limit`` jump-point expansions.
 
@@ -258,8 +282,20 @@ def jps_search(
     stop = state[1] + limit
     while True:
         _jps_search_run(
-            free, W, goal, hweight, g, parent, stamp, open_tag,
-            keys, ties, items, state, fstate, stop - state[1],
+            free,
+            W,
+            goal,
+            hweight,
+            g,
+            parent,
+            stamp,
+            open_tag,
+            keys,
+            ties,
+            items,
+            state,
+            fstate,
+            stop - state[1],
         )
         if state[3] != GROW:
             return keys, ties, items

@@ -330,7 +330,30 @@ def _rq_refill(rk, rn, heads):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _relax(nodes, seen, open8, closed8, rk, rg, ri, rn, heads, top, last, p, gp, q, dist, kq, qx, qy, gx, gy, lm, lg):
+def _relax(
+    nodes,
+    seen,
+    open8,
+    closed8,
+    rk,
+    rg,
+    ri,
+    rn,
+    heads,
+    top,
+    last,
+    p,
+    gp,
+    q,
+    dist,
+    kq,
+    qx,
+    qy,
+    gx,
+    gy,
+    lm,
+    lg,
+):
     """Offer ``q`` (at ``(qx, qy)``, entered along direction ``kq``) with parent ``p``.
 
     ``dist`` is the length of the segment from ``p``. The heuristic is the octile distance, raised
@@ -359,7 +382,10 @@ def _relax(nodes, seen, open8, closed8, rk, rg, ri, rn, heads, top, last, p, gp,
             if d > h:
                 h = d
         if h == np.inf:
-            return top, 0  # reachable from a landmark that reaches the goal, or vice versa: not connected
+            return (
+                top,
+                0,
+            )  # reachable from a landmark that reaches the goal, or vice versa: not connected
     if sq != open8:
         seen[q] = open8
     r["g"] = ng
@@ -369,7 +395,9 @@ def _relax(nodes, seen, open8, closed8, rk, rg, ri, rn, heads, top, last, p, gp,
 
 
 @njit(cache=True, nogil=True)
-def _jps_plus_run(free, table, W, goal, nodes, seen, tag, rk, rg, ri, rn, heads, state, fstate, limit, lm, lg):
+def _jps_plus_run(
+    free, table, W, goal, nodes, seen, tag, rk, rg, ri, rn, heads, state, fstate, limit, lm, lg
+):
     """The search loop of :func:`jps_plus_search`; stops with GROW when the queue may overflow."""
     open8 = np.uint8(tag)
     closed8 = np.uint8(tag + 1)
@@ -475,8 +503,30 @@ def _jps_plus_run(free, table, W, goal, nodes, seen, tag, rk, rg, ri, rn, heads,
             if k < 4:
                 q, n = _straight_target(table, p, px, py, k, dx, dy, dx + dy * W, gx, gy, goal)
                 if q >= 0:
-                    top, pushed = _relax(nodes, seen, open8, closed8, rk, rg, ri, rn, heads, top, last,
-                                         p, gp, q, float(n), k, px + n * dx, py + n * dy, gx, gy, lm, lg)
+                    top, pushed = _relax(
+                        nodes,
+                        seen,
+                        open8,
+                        closed8,
+                        rk,
+                        rg,
+                        ri,
+                        rn,
+                        heads,
+                        top,
+                        last,
+                        p,
+                        gp,
+                        q,
+                        float(n),
+                        k,
+                        px + n * dx,
+                        py + n * dy,
+                        gx,
+                        gy,
+                        lm,
+                        lg,
+                    )
                     count += pushed
                 continue
             # Diagonal run: visit every diagonal jump point (and the cell on the goal's row or
@@ -502,8 +552,30 @@ def _jps_plus_run(free, table, W, goal, nodes, seen, tag, rk, rg, ri, rn, heads,
                     s = kgoal
                     kgoal = -1
                     if c == goal:
-                        top, pushed = _relax(nodes, seen, open8, closed8, rk, rg, ri, rn, heads, top,
-                                             last, p, gp, c, s * SQRT2, k, gx, gy, gx, gy, lm, lg)
+                        top, pushed = _relax(
+                            nodes,
+                            seen,
+                            open8,
+                            closed8,
+                            rk,
+                            rg,
+                            ri,
+                            rn,
+                            heads,
+                            top,
+                            last,
+                            p,
+                            gp,
+                            c,
+                            s * SQRT2,
+                            k,
+                            gx,
+                            gy,
+                            gx,
+                            gy,
+                            lm,
+                            lg,
+                        )
                         count += pushed
                         break
                 elif sat:
@@ -521,13 +593,57 @@ def _jps_plus_run(free, table, W, goal, nodes, seen, tag, rk, rg, ri, rn, heads,
                 base = gp + s * SQRT2
                 q, n = _straight_target(table, c, cx, cy, kh, dx, 0, dx, gx, gy, goal)
                 if q >= 0:
-                    top, pushed = _relax(nodes, seen, open8, closed8, rk, rg, ri, rn, heads, top, last,
-                                         p, base, q, float(n), kh, cx + n * dx, cy, gx, gy, lm, lg)
+                    top, pushed = _relax(
+                        nodes,
+                        seen,
+                        open8,
+                        closed8,
+                        rk,
+                        rg,
+                        ri,
+                        rn,
+                        heads,
+                        top,
+                        last,
+                        p,
+                        base,
+                        q,
+                        float(n),
+                        kh,
+                        cx + n * dx,
+                        cy,
+                        gx,
+                        gy,
+                        lm,
+                        lg,
+                    )
                     count += pushed
                 q, n = _straight_target(table, c, cx, cy, kv, 0, dy, dy * W, gx, gy, goal)
                 if q >= 0:
-                    top, pushed = _relax(nodes, seen, open8, closed8, rk, rg, ri, rn, heads, top, last,
-                                         p, base, q, float(n), kv, cx, cy + n * dy, gx, gy, lm, lg)
+                    top, pushed = _relax(
+                        nodes,
+                        seen,
+                        open8,
+                        closed8,
+                        rk,
+                        rg,
+                        ri,
+                        rn,
+                        heads,
+                        top,
+                        last,
+                        p,
+                        base,
+                        q,
+                        float(n),
+                        kv,
+                        cx,
+                        cy + n * dy,
+                        gx,
+                        gy,
+                        lm,
+                        lg,
+                    )
                     count += pushed
     state[0] = count
     state[1] = expansions
@@ -590,7 +706,9 @@ def _grow(rk, rg, ri, rn, top):
 
 
 @njit(cache=True, nogil=True)
-def jps_plus_search(free, table, W, goal, nodes, seen, tag, rk, rg, ri, rn, heads, state, fstate, limit, lm, lg):
+def jps_plus_search(
+    free, table, W, goal, nodes, seen, tag, rk, rg, ri, rn, heads, state, fstate, limit, lm, lg
+):
     """Run (or resume) JPS+ for at most ``limit`` expansions (start with :func:`jps_plus_start`).
 
     Parameters
@@ -632,8 +750,25 @@ def jps_plus_search(free, table, W, goal, nodes, seen, tag, rk, rg, ri, rn, head
     """
     stop = state[1] + limit
     while True:
-        _jps_plus_run(free, table, W, goal, nodes, seen, tag, rk, rg, ri, rn, heads, state, fstate,
-                      stop - state[1], lm, lg)
+        _jps_plus_run(
+            free,
+            table,
+            W,
+            goal,
+            nodes,
+            seen,
+            tag,
+            rk,
+            rg,
+            ri,
+            rn,
+            heads,
+            state,
+            fstate,
+            stop - state[1],
+            lm,
+            lg,
+        )
         if state[3] != GROW:
             return rk, rg, ri, rn
         # Growing here, outside the search loop, keeps the loop free of array re-binding.

@@ -69,7 +69,9 @@ def _distances_run(free, W, dist, rk, rg, ri, rn, heads, state):
                 nd = dp + SQRT2
             if nd < dist[q]:
                 dist[q] = nd
-                top = _rq_push(rk, rg, ri, rn, heads, top, last, np.int64(nd * KEY_SCALE), nd, np.int32(q))
+                top = _rq_push(
+                    rk, rg, ri, rn, heads, top, last, np.int64(nd * KEY_SCALE), nd, np.int32(q)
+                )
                 count += 1
     state[0] = count
     state[1] = top

@@ -110,10 +110,43 @@ def turn_bound(ex, ey, dist, heading, goal_tol, turn_rate):
 
 @njit(cache=True, nogil=True)
 def _lattice_run(
-    cost, x0, y0, delta, off_i, off_j, step_min, dir_bin, nbins, succ, succ_n, turn_cost,
-    goal_ok, gx, gy, goal_tol, hscale, wfield, use_field, fa, fbc, fbm, dir_heading, turn_rate,
-    g, li, lj, bdir, parent, stamp, open_tag,
-    keys, ties, items, state, fstate, limit,
+    cost,
+    x0,
+    y0,
+    delta,
+    off_i,
+    off_j,
+    step_min,
+    dir_bin,
+    nbins,
+    succ,
+    succ_n,
+    turn_cost,
+    goal_ok,
+    gx,
+    gy,
+    goal_tol,
+    hscale,
+    wfield,
+    use_field,
+    fa,
+    fbc,
+    fbm,
+    dir_heading,
+    turn_rate,
+    g,
+    li,
+    lj,
+    bdir,
+    parent,
+    stamp,
+    open_tag,
+    keys,
+    ties,
+    items,
+    state,
+    fstate,
+    limit,
 ):
     """The search loop of :func:`lattice_search`; stops with GROW when the heap is nearly full."""
     ny, nx = cost.shape
@@ -172,7 +205,12 @@ def _lattice_run(
         if d < n_dirs:
             sx = _snap(px)
             sy = _snap(py)
-            if sx == math.floor(sx) and sy == math.floor(sy) and 0.0 <= sx <= nx and 0.0 <= sy <= ny:
+            if (
+                sx == math.floor(sx)
+                and sy == math.floor(sy)
+                and 0.0 <= sx <= nx
+                and 0.0 <= sy <= ny
+            ):
                 pinch = pinch_corner(cost, int(sx), int(sy))
         for j in range(succ_n[d]):
             k = succ[d, j]
@@ -246,10 +284,43 @@ def _lattice_run(
 
 @njit(cache=True, nogil=True)
 def lattice_search(
-    cost, x0, y0, delta, off_i, off_j, step_min, dir_bin, nbins, succ, succ_n, turn_cost,
-    goal_ok, gx, gy, goal_tol, hscale, wfield, use_field, fa, fbc, fbm, dir_heading, turn_rate,
-    g, li, lj, bdir, parent, stamp, open_tag,
-    keys, ties, items, state, fstate, limit,
+    cost,
+    x0,
+    y0,
+    delta,
+    off_i,
+    off_j,
+    step_min,
+    dir_bin,
+    nbins,
+    succ,
+    succ_n,
+    turn_cost,
+    goal_ok,
+    gx,
+    gy,
+    goal_tol,
+    hscale,
+    wfield,
+    use_field,
+    fa,
+    fbc,
+    fbm,
+    dir_heading,
+    turn_rate,
+    g,
+    li,
+    lj,
+    bdir,
+    parent,
+    stamp,
+    open_tag,
+    keys,
+    ties,
+    items,
+    state,
+    fstate,
+    limit,
 ):
     """Run (or resume) the steering-limited lattice search for at most ``limit`` expansions.
 
@@ -327,10 +398,43 @@ def lattice_search(
     stop = state[1] + limit
     while True:
         _lattice_run(
-            cost, x0, y0, delta, off_i, off_j, step_min, dir_bin, nbins, succ, succ_n, turn_cost,
-            goal_ok, gx, gy, goal_tol, hscale, wfield, use_field, fa, fbc, fbm, dir_heading, turn_rate,
-            g, li, lj, bdir, parent, stamp, open_tag,
-            keys, ties, items, state, fstate, stop - state[1],
+            cost,
+            x0,
+            y0,
+            delta,
+            off_i,
+            off_j,
+            step_min,
+            dir_bin,
+            nbins,
+            succ,
+            succ_n,
+            turn_cost,
+            goal_ok,
+            gx,
+            gy,
+            goal_tol,
+            hscale,
+            wfield,
+            use_field,
+            fa,
+            fbc,
+            fbm,
+            dir_heading,
+            turn_rate,
+            g,
+            li,
+            lj,
+            bdir,
+            parent,
+            stamp,
+            open_tag,
+            keys,
+            ties,
+            items,
+            state,
+            fstate,
+            stop - state[1],
         )
         if state[3] != GROW:
             return keys, ties, items
@@ -383,7 +487,9 @@ def _goal_cells(cost, gx, gy, goal_tol):
     ny, nx = cost.shape
     out = np.zeros((ny, nx), dtype=np.uint8)
     for iy in range(max(math.floor(gy - goal_tol) - 1, 0), min(math.floor(gy + goal_tol) + 2, ny)):
-        for ix in range(max(math.floor(gx - goal_tol) - 1, 0), min(math.floor(gx + goal_tol) + 2, nx)):
+        for ix in range(
+            max(math.floor(gx - goal_tol) - 1, 0), min(math.floor(gx + goal_tol) + 2, nx)
+        ):
             dx = max(ix - gx, 0.0, gx - (ix + 1))
             dy = max(iy - gy, 0.0, gy - (iy + 1))
             if dx * dx + dy * dy <= goal_tol * goal_tol:

@@ -145,9 +145,31 @@ def _lb_below(gp, cmin, bx, by, bound):
 
 @njit(cache=True, nogil=True)
 def _theta_run(
-    cost, pc, W, Wc, sx, sy, gx, gy, box, hscale, cmin, lazy,
-    g, parent, stamp, flag, bg, bpar, open_tag,
-    keys, ties, items, state, fstate, limit,
+    cost,
+    pc,
+    W,
+    Wc,
+    sx,
+    sy,
+    gx,
+    gy,
+    box,
+    hscale,
+    cmin,
+    lazy,
+    g,
+    parent,
+    stamp,
+    flag,
+    bg,
+    bpar,
+    open_tag,
+    keys,
+    ties,
+    items,
+    state,
+    fstate,
+    limit,
 ):
     """The search loop of :func:`theta_search`; stops with GROW when the heap is nearly full."""
     off, step, mdx, mdy, ca, cb = _moves(W, Wc)
@@ -436,9 +458,31 @@ def _theta_run(
 
 @njit(cache=True, nogil=True)
 def theta_search(
-    cost, pc, W, Wc, sx, sy, gx, gy, box, hscale, cmin, lazy,
-    g, parent, stamp, flag, bg, bpar, open_tag,
-    keys, ties, items, state, fstate, limit,
+    cost,
+    pc,
+    W,
+    Wc,
+    sx,
+    sy,
+    gx,
+    gy,
+    box,
+    hscale,
+    cmin,
+    lazy,
+    g,
+    parent,
+    stamp,
+    flag,
+    bg,
+    bpar,
+    open_tag,
+    keys,
+    ties,
+    items,
+    state,
+    fstate,
+    limit,
 ):
     """Run (or resume) Theta* / Lazy Theta* for at most ``limit`` expansions.
 
@@ -492,9 +536,31 @@ def theta_search(
     stop = state[1] + limit
     while True:
         _theta_run(
-            cost, pc, W, Wc, sx, sy, gx, gy, box, hscale, cmin, lazy,
-            g, parent, stamp, flag, bg, bpar, open_tag,
-            keys, ties, items, state, fstate, stop - state[1],
+            cost,
+            pc,
+            W,
+            Wc,
+            sx,
+            sy,
+            gx,
+            gy,
+            box,
+            hscale,
+            cmin,
+            lazy,
+            g,
+            parent,
+            stamp,
+            flag,
+            bg,
+            bpar,
+            open_tag,
+            keys,
+            ties,
+            items,
+            state,
+            fstate,
+            stop - state[1],
         )
         if state[3] != GROW:
             return keys, ties, items

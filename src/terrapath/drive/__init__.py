@@ -35,7 +35,9 @@ __all__ = [
 ]
 
 
-def drive(scenario: Any, replanner: str | None = None, seed: int | None = None, **options: Any) -> DriveLog:
+def drive(
+    scenario: Any, replanner: str | None = None, seed: int | None = None, **options: Any
+) -> DriveLog:
     """See :func:`terrapath.drive.simulator.drive`."""
     from .simulator import drive as _drive
 
@@ -51,7 +53,9 @@ class _CallableModule(types.ModuleType):
     however the package was imported.
     """
 
-    def __call__(self, scenario: Any, replanner: str | None = None, seed: int | None = None, **options: Any) -> DriveLog:
+    def __call__(
+        self, scenario: Any, replanner: str | None = None, seed: int | None = None, **options: Any
+    ) -> DriveLog:
         return drive(scenario, replanner, seed, **options)
 
 

@@ -157,7 +157,9 @@ class DriveLog:
 
     def __post_init__(self) -> None:
         if self.outcome not in OUTCOMES:
-            raise InvalidParameter(f"outcome: must be one of {', '.join(OUTCOMES)}, got {self.outcome!r}")
+            raise InvalidParameter(
+                f"outcome: must be one of {', '.join(OUTCOMES)}, got {self.outcome!r}"
+            )
 
     @property
     def reached(self) -> bool:
@@ -216,11 +218,23 @@ class DriveLog:
             for e in self.events:
                 fh.write(json.dumps({"type": "event", **_plain(e)}) + "\n")
             for t, xy in self.paths:
-                fh.write(json.dumps({"type": "path", "t": float(t), "xy": np.asarray(xy).tolist()}) + "\n")
+                fh.write(
+                    json.dumps({"type": "path", "t": float(t), "xy": np.asarray(xy).tolist()})
+                    + "\n"
+                )
             for t, cells, costs in self.map_changes:
                 c = [None if math.isinf(v) else float(v) for v in np.asarray(costs, dtype=float)]
-                fh.write(json.dumps({"type": "map", "t": float(t), "cells": np.asarray(cells).tolist(), "costs": c})
-                         + "\n")
+                fh.write(
+                    json.dumps(
+                        {
+                            "type": "map",
+                            "t": float(t),
+                            "cells": np.asarray(cells).tolist(),
+                            "costs": c,
+                        }
+                    )
+                    + "\n"
+                )
         return out
 
     @classmethod
@@ -259,8 +273,12 @@ class DriveLog:
             elif kind == "path":
                 paths.append((rec["t"], np.asarray(rec["xy"], dtype=np.float64).reshape(-1, 2)))
             elif kind == "map":
-                costs = np.array([math.inf if v is None else v for v in rec["costs"]], dtype=np.float64)
-                changes.append((rec["t"], np.asarray(rec["cells"], dtype=np.int64).reshape(-1, 2), costs))
+                costs = np.array(
+                    [math.inf if v is None else v for v in rec["costs"]], dtype=np.float64
+                )
+                changes.append(
+                    (rec["t"], np.asarray(rec["cells"], dtype=np.int64).reshape(-1, 2), costs)
+                )
             else:
                 raise InvalidParameter(f"{p}:{n}: unknown record type {kind!r}")
         if header is None:

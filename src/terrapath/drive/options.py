@@ -139,12 +139,16 @@ class RouletteOptions:
         _set(self, "min_ahead_m", check_range("min_ahead_m", self.min_ahead_m, 0.0))
         mx = check_optional_positive("max_ahead_m", self.max_ahead_m)
         if mx is not None and mx < self.min_ahead_m:
-            raise InvalidParameter(f"max_ahead_m: must be >= min_ahead_m ({self.min_ahead_m}), got {mx!r}")
+            raise InvalidParameter(
+                f"max_ahead_m: must be >= min_ahead_m ({self.min_ahead_m}), got {mx!r}"
+            )
         _set(self, "max_ahead_m", mx)
         _set(self, "min_size_m", check_positive("min_size_m", self.min_size_m))
         hi = check_positive("max_size_m", self.max_size_m)
         if hi < self.min_size_m:
-            raise InvalidParameter(f"max_size_m: must be >= min_size_m ({self.min_size_m}), got {hi!r}")
+            raise InvalidParameter(
+                f"max_size_m: must be >= min_size_m ({self.min_size_m}), got {hi!r}"
+            )
         _set(self, "max_size_m", hi)
         _set(self, "clearance_m", check_range("clearance_m", self.clearance_m, 0.0))
         if self.max_obstacles is not None:
@@ -203,16 +207,28 @@ class TrackerOptions:
         _set(self, "lookahead_gain", check_range("lookahead_gain", self.lookahead_gain, 0.0))
         lo = check_positive("min_lookahead_m", self.min_lookahead_m)
         if lo > self.lookahead_m:
-            raise InvalidParameter(f"min_lookahead_m: must be <= lookahead_m ({self.lookahead_m}), got {lo!r}")
+            raise InvalidParameter(
+                f"min_lookahead_m: must be <= lookahead_m ({self.lookahead_m}), got {lo!r}"
+            )
         _set(self, "min_lookahead_m", lo)
-        _set(self, "regulated_min_radius_m", check_range("regulated_min_radius_m", self.regulated_min_radius_m, 0.0))
+        _set(
+            self,
+            "regulated_min_radius_m",
+            check_range("regulated_min_radius_m", self.regulated_min_radius_m, 0.0),
+        )
         _set(self, "proximity_m", check_range("proximity_m", self.proximity_m, 0.0))
         pf = check_positive("proximity_floor", self.proximity_floor)
         if pf > 1.0:
-            raise InvalidParameter(f"proximity_floor: must be in (0, 1], got {self.proximity_floor!r}")
+            raise InvalidParameter(
+                f"proximity_floor: must be in (0, 1], got {self.proximity_floor!r}"
+            )
         _set(self, "proximity_floor", pf)
         _set(self, "stanley_gain", check_range("stanley_gain", self.stanley_gain, 0.0))
-        _set(self, "stanley_softening_mps", check_positive("stanley_softening_mps", self.stanley_softening_mps))
+        _set(
+            self,
+            "stanley_softening_mps",
+            check_positive("stanley_softening_mps", self.stanley_softening_mps),
+        )
 
 
 @dataclass(frozen=True)
@@ -261,7 +277,9 @@ class SpeedOptions:
                 )
             table = {}
             for k, v in self.speed_by_cost.items():
-                table[check_positive("speed_by_cost key", k)] = check_positive(f"speed_by_cost[{k!r}]", v)
+                table[check_positive("speed_by_cost key", k)] = check_positive(
+                    f"speed_by_cost[{k!r}]", v
+                )
             _set(self, "speed_by_cost", table)
         for name in ("lateral_accel_mps2", "accel_mps2", "decel_mps2"):
             _set(self, name, check_positive(name, getattr(self, name)))
@@ -375,16 +393,32 @@ class DriveOptions:
         _set(self, "dt_s", check_positive("dt_s", self.dt_s))
         _set(self, "max_time_s", check_positive("max_time_s", self.max_time_s))
         _set(self, "goal_tolerance_m", check_positive("goal_tolerance_m", self.goal_tolerance_m))
-        _set(self, "off_course_threshold_m", check_positive("off_course_threshold_m", self.off_course_threshold_m))
+        _set(
+            self,
+            "off_course_threshold_m",
+            check_positive("off_course_threshold_m", self.off_course_threshold_m),
+        )
         _check_bool("threaded", self.threaded)
         if self.latency_model is not None:
             _check_choice("latency_model", self.latency_model, LATENCY_MODELS)
         _set(self, "latency_s", check_range("latency_s", self.latency_s, 0.0))
-        _set(self, "failsafe_decel_mps2", check_positive("failsafe_decel_mps2", self.failsafe_decel_mps2))
-        _set(self, "failsafe_margin_m", check_range("failsafe_margin_m", self.failsafe_margin_m, 0.0))
+        _set(
+            self,
+            "failsafe_decel_mps2",
+            check_positive("failsafe_decel_mps2", self.failsafe_decel_mps2),
+        )
+        _set(
+            self, "failsafe_margin_m", check_range("failsafe_margin_m", self.failsafe_margin_m, 0.0)
+        )
         _set(self, "max_replans", check_int_range("max_replans", self.max_replans, 1))
-        _set(self, "recovery_backup_m", check_range("recovery_backup_m", self.recovery_backup_m, 0.0))
-        _set(self, "recovery_speed_mps", check_positive("recovery_speed_mps", self.recovery_speed_mps))
+        _set(
+            self, "recovery_backup_m", check_range("recovery_backup_m", self.recovery_backup_m, 0.0)
+        )
+        _set(
+            self,
+            "recovery_speed_mps",
+            check_positive("recovery_speed_mps", self.recovery_speed_mps),
+        )
         _set(self, "max_recoveries", check_int_range("max_recoveries", self.max_recoveries, 0))
 
     @property
@@ -422,7 +456,9 @@ def build_group(cls: type, value: Any, context: str) -> Any:
         raise InvalidParameter(f"{context}.{msg}") from None
 
 
-def validate_drive_section(section: Mapping[str, Any] | None, context: str = "drive") -> dict[str, Any]:
+def validate_drive_section(
+    section: Mapping[str, Any] | None, context: str = "drive"
+) -> dict[str, Any]:
     """Check a scenario's ``drive:`` section; return it split into option objects.
 
     The section holds ``replanner`` and ``seed``, the :class:`DriveOptions` fields at top level,
@@ -455,7 +491,8 @@ def validate_drive_section(section: Mapping[str, Any] | None, context: str = "dr
     unknown = sorted(set(data) - fields)
     if unknown:
         valid = sorted({"replanner", "seed", *OPTION_GROUPS, *fields})
-        raise InvalidParameter(f"{context}.{unknown[0]}: unknown key; expected one of {', '.join(valid)}")
+        raise InvalidParameter(
+            f"{context}.{unknown[0]}: unknown key; expected one of {', '.join(valid)}"
+        )
     out["options"] = build_group(DriveOptions, data, context)
     return out
-

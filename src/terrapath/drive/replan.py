@@ -68,7 +68,9 @@ class PlanningMap:
     goal_xy : (float, float)
     """
 
-    def __init__(self, grid: GridMap, known_cost: np.ndarray, radius_m: float, goal_xy: tuple[float, float]) -> None:
+    def __init__(
+        self, grid: GridMap, known_cost: np.ndarray, radius_m: float, goal_xy: tuple[float, float]
+    ) -> None:
         self.geometry = grid
         self.radius_m = float(radius_m)
         self.known = np.array(known_cost, dtype=np.float64)
@@ -89,8 +91,14 @@ class PlanningMap:
         mask = ix[None, :] ** 2 + iy[:, None] ** 2 <= r * r
         return slice(y0, y1), slice(x0, x1), mask
 
-    def _restore(self, cost: np.ndarray, disc: tuple[slice, slice, np.ndarray], known: np.ndarray,
-                 y0: int = 0, x0: int = 0) -> None:
+    def _restore(
+        self,
+        cost: np.ndarray,
+        disc: tuple[slice, slice, np.ndarray],
+        known: np.ndarray,
+        y0: int = 0,
+        x0: int = 0,
+    ) -> None:
         """Put known (finite) costs back inside ``disc`` on ``cost``, a window at ``(y0, x0)``."""
         ys, xs, mask = disc
         ny, nx = cost.shape
@@ -144,8 +152,13 @@ class PlanningMap:
         """Copies of the planning and known cost arrays (for a re-plan in another thread)."""
         return self.cost.copy(), self.known.copy()
 
-    def grid_from(self, snapshot: tuple[np.ndarray, np.ndarray], start_xy: Any = None,
-                  start_yaw: float | None = None, turn_radius_m: float = 0.0) -> GridMap:
+    def grid_from(
+        self,
+        snapshot: tuple[np.ndarray, np.ndarray],
+        start_xy: Any = None,
+        start_yaw: float | None = None,
+        turn_radius_m: float = 0.0,
+    ) -> GridMap:
         """A planning :class:`GridMap` from a snapshot, with the start's disc back at known costs.
 
         The vehicle may stand within the inflation radius of an obstacle (it saw the obstacle
@@ -192,8 +205,13 @@ class PlanningMap:
 
 
 def find_blocked(
-    path: TrackPath, s_from: float, lethal: np.ndarray, grid: GridMap, known_lethal: np.ndarray,
-    exempt_xy: tuple[float, float], exempt_radius_m: float,
+    path: TrackPath,
+    s_from: float,
+    lethal: np.ndarray,
+    grid: GridMap,
+    known_lethal: np.ndarray,
+    exempt_xy: tuple[float, float],
+    exempt_radius_m: float,
 ) -> tuple[float, float | None] | None:
     """The first blocked stretch of ``path`` after arc length ``s_from`` (the report's obstacle_scan).
 
@@ -300,29 +318,48 @@ class _Base:
         self.options = options
         self.method = options.method or scenario.planner.method
         self.car_like = self.method in CAR_LIKE_METHODS
-        self.plan_options = dict(scenario.planner.options) if self.method == scenario.planner.method else {}
+        self.plan_options = (
+            dict(scenario.planner.options) if self.method == scenario.planner.method else {}
+        )
         self.goal = (float(scenario.goal[0]), float(scenario.goal[1]))
         self.node_m = planning.geometry.resolution
 
-    def _query(self, grid: GridMap, start: Any, goal: Any, heading: float,
-               goal_heading: float | None) -> tuple[Any, str]:
+    def _query(
+        self, grid: GridMap, start: Any, goal: Any, heading: float, goal_heading: float | None
+    ) -> tuple[Any, str]:
         """``plan`` on ``grid``; returns (PlanResult or None, failure reason)."""
         try:
-            res = plan(grid, start, goal, self.method, heading=heading, goal_heading=goal_heading,
-                       vehicle=self.scenario.vehicle, **self.plan_options)
+            res = plan(
+                grid,
+                start,
+                goal,
+                self.method,
+                heading=heading,
+                goal_heading=goal_heading,
+                vehicle=self.scenario.vehicle,
+                **self.plan_options,
+            )
         except GoalBlocked as exc:
             return None, f"goal blocked: {exc}"
         except (StartBlocked, OutOfBounds) as exc:
             return None, str(exc)
         if not res.reached_goal or res.path is None:
-            return res, f"no path from ({start[0]:.1f}, {start[1]:.1f}) to ({goal[0]:.1f}, {goal[1]:.1f}): {res.status}"
+            return (
+                res,
+                f"no path from ({start[0]:.1f}, {start[1]:.1f}) to ({goal[0]:.1f}, {goal[1]:.1f}): {res.status}",
+            )
         return res, ""
 
     def _turn_radius(self) -> float:
-        return 0.0 if self.car_like or not self.options.kinematic_start else self.scenario.vehicle.min_turn_radius
+        return (
+            0.0
+            if self.car_like or not self.options.kinematic_start
+            else self.scenario.vehicle.min_turn_radius
+        )
 
-    def _masked_query(self, job: ReplanJob, start: Any, heading: float, goal: Any,
-                      goal_heading: float | None) -> tuple[Any, str]:
+    def _masked_query(
+        self, job: ReplanJob, start: Any, heading: float, goal: Any, goal_heading: float | None
+    ) -> tuple[Any, str]:
         """Query with the start's kinematic mask; without it if that finds no path."""
         r = self._turn_radius()
         grid = self.planning.grid_from(job.snapshot, start, heading, r)
@@ -356,7 +393,9 @@ class _Base:
         raise NotImplementedError
 
 
-def _departs_ahead(xy: np.ndarray, start: tuple[float, float], yaw: float, turn_radius_m: float) -> bool:
+def _departs_ahead(
+    xy: np.ndarray, start: tuple[float, float], yaw: float, turn_radius_m: float
+) -> bool:
     """Whether a path from ``start`` heads within 45 degrees of ``yaw`` 1.5 turning radii along."""
     p = _prepend(start, xy)
     d = np.hypot(*np.diff(p, axis=0).T)
@@ -436,7 +475,10 @@ class LocalReplanner(_Base):
         if b is None:
             goal, goal_heading = self.goal, self.scenario.goal_heading
         else:
-            goal, goal_heading = tuple(path.point_at(b)), (path.yaw_at(b) if self.car_like else None)
+            goal, goal_heading = (
+                tuple(path.point_at(b)),
+                (path.yaw_at(b) if self.car_like else None),
+            )
         res, why = self._masked_query(job, start, heading, goal, goal_heading)
         if why:
             # No way round locally: try the whole way from the vehicle before giving up.
@@ -480,7 +522,9 @@ class IncrementalReplanner(_Base):
             method = "field-dstar" if self.method == "field-dstar" else "astar"
         self.inc_method = method
         w = self.plan_options.get("heuristic_weight", 1.0) if self.method == method else 1.0
-        self.inc = IncrementalPlanner(planning.grid(), goal=self.goal, method=method, heuristic_weight=w)
+        self.inc = IncrementalPlanner(
+            planning.grid(), goal=self.goal, method=method, heuristic_weight=w
+        )
 
     def _run(self, job: ReplanJob, tag: str) -> ReplanOutcome:
         t0 = time.perf_counter()
@@ -497,12 +541,16 @@ class IncrementalReplanner(_Base):
             out.elapsed_s = time.perf_counter() - t0
             return out
         except TerrapathError as exc:
-            return ReplanOutcome(None, "no_path", time.perf_counter() - t0, method, str(exc), self._goal_lethal(job))
+            return ReplanOutcome(
+                None, "no_path", time.perf_counter() - t0, method, str(exc), self._goal_lethal(job)
+            )
         elapsed = time.perf_counter() - t0
         if not res.reached_goal or res.path is None:
             why = res.stats.get("reason", "") if isinstance(res.stats, dict) else ""
             why = why or f"no path from ({x:.1f}, {y:.1f}) to the goal: {res.status}"
-            return ReplanOutcome(None, str(res.status), elapsed, method, why, self._goal_lethal(job))
+            return ReplanOutcome(
+                None, str(res.status), elapsed, method, why, self._goal_lethal(job)
+            )
         return ReplanOutcome(_prepend((x, y), res.path.xy), str(res.status), elapsed, method)
 
     def _plan_masked(self, job: ReplanJob, x: float, y: float, yaw: float) -> Any:
@@ -542,6 +590,8 @@ class IncrementalReplanner(_Base):
 _REPLANNERS = {"local": LocalReplanner, "full": FullReplanner, "incremental": IncrementalReplanner}
 
 
-def make_replanner(name: str, scenario: Any, planning: PlanningMap, options: ReplanOptions) -> _Base:
+def make_replanner(
+    name: str, scenario: Any, planning: PlanningMap, options: ReplanOptions
+) -> _Base:
     """The re-planner called ``name`` (``"local"``, ``"full"`` or ``"incremental"``)."""
     return _REPLANNERS[name](scenario, planning, options)

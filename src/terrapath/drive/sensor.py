@@ -135,14 +135,22 @@ class MovingObstacle:
         if (self.velocity_mps is None) == (not self.waypoints):
             raise InvalidParameter("moving obstacle: give exactly one of velocity_mps or waypoints")
         if self.waypoints and not (self.speed_mps is not None and self.speed_mps > 0):
-            raise InvalidParameter(f"moving obstacle: speed_mps: must be > 0 with waypoints, got {self.speed_mps!r}")
+            raise InvalidParameter(
+                f"moving obstacle: speed_mps: must be > 0 with waypoints, got {self.speed_mps!r}"
+            )
 
     @classmethod
-    def from_entry(cls, entry: Mapping[str, Any], where: str = "moving_obstacles") -> MovingObstacle:
+    def from_entry(
+        cls, entry: Mapping[str, Any], where: str = "moving_obstacles"
+    ) -> MovingObstacle:
         """From a scenario's validated ``moving_obstacles`` entry (a mapping)."""
         from ..scenarios.loader import obstacle_from_mapping
 
-        shape_keys = {k: v for k, v in entry.items() if k not in ("velocity_mps", "waypoints", "speed_mps", "loop")}
+        shape_keys = {
+            k: v
+            for k, v in entry.items()
+            if k not in ("velocity_mps", "waypoints", "speed_mps", "loop")
+        }
         ob = obstacle_from_mapping(shape_keys, where)
         vel = entry.get("velocity_mps")
         wps = entry.get("waypoints") or ()
@@ -180,7 +188,10 @@ class MovingObstacle:
 
 def moving_obstacles_of(scenario: Any) -> list[MovingObstacle]:
     """The scenario's ``moving_obstacles`` as :class:`MovingObstacle` objects."""
-    return [MovingObstacle.from_entry(e, f"moving_obstacles[{i}]") for i, e in enumerate(scenario.moving_obstacles)]
+    return [
+        MovingObstacle.from_entry(e, f"moving_obstacles[{i}]")
+        for i, e in enumerate(scenario.moving_obstacles)
+    ]
 
 
 class Roulette:
@@ -204,8 +215,13 @@ class Roulette:
         return o.chance is not None and (o.max_obstacles is None or self.count < o.max_obstacles)
 
     def spin(
-        self, grid: GridMap, path_xy: np.ndarray | None, path_s: np.ndarray | None, s_vehicle: float,
-        vehicle_xy: Sequence[float], body_radius_m: float,
+        self,
+        grid: GridMap,
+        path_xy: np.ndarray | None,
+        path_s: np.ndarray | None,
+        s_vehicle: float,
+        vehicle_xy: Sequence[float],
+        body_radius_m: float,
     ) -> Obstacle | None:
         """One pull of the trigger: a new obstacle, or None.
 
@@ -238,13 +254,19 @@ class Roulette:
             if hi < lo:
                 return None
             s = float(self.rng.uniform(lo, hi))
-            centre = (float(np.interp(s, path_s, path_xy[:, 0])), float(np.interp(s, path_s, path_xy[:, 1])))
+            centre = (
+                float(np.interp(s, path_s, path_xy[:, 0])),
+                float(np.interp(s, path_s, path_xy[:, 1])),
+            )
         else:
             xmin, xmax, ymin, ymax = grid.extent
             centre = (float(self.rng.uniform(xmin, xmax)), float(self.rng.uniform(ymin, ymax)))
         ob = RectangleObstacle(centre, size, 1.0)
         # Never drop an obstacle on or right next to the vehicle (that would not be a detection).
-        near = math.hypot(max(abs(centre[0] - vehicle_xy[0]) - size, 0.0), max(abs(centre[1] - vehicle_xy[1]) - size, 0.0))
+        near = math.hypot(
+            max(abs(centre[0] - vehicle_xy[0]) - size, 0.0),
+            max(abs(centre[1] - vehicle_xy[1]) - size, 0.0),
+        )
         if near < body_radius_m + o.clearance_m:
             return None
         self.count += 1
@@ -263,7 +285,9 @@ class World:
     moving : sequence of MovingObstacle
     """
 
-    def __init__(self, grid: GridMap, hidden: Sequence[Obstacle] = (), moving: Sequence[MovingObstacle] = ()) -> None:
+    def __init__(
+        self, grid: GridMap, hidden: Sequence[Obstacle] = (), moving: Sequence[MovingObstacle] = ()
+    ) -> None:
         self.grid = grid
         self.base_cost = np.array(grid.cost)
         self.known_cost = self.base_cost.copy()

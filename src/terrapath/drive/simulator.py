@@ -85,14 +85,22 @@ def _merge(cls: type, section_value: Any, user: Any, context: str) -> Any:
     if isinstance(user, Mapping):
         base = {f.name: getattr(section_value, f.name) for f in dataclasses.fields(cls)}
         base.update(user)
-        return build_group(cls, base, context) if set(user) <= set(base) else build_group(cls, dict(user), context)
-    raise InvalidParameter(f"{context}: must be a {cls.__name__} or a mapping, got {type(user).__name__}")
+        return (
+            build_group(cls, base, context)
+            if set(user) <= set(base)
+            else build_group(cls, dict(user), context)
+        )
+    raise InvalidParameter(
+        f"{context}: must be a {cls.__name__} or a mapping, got {type(user).__name__}"
+    )
 
 
 class _Pending:
     """A re-plan in flight: the future (or the synchronous outcome) and when it was asked."""
 
-    def __init__(self, job: ReplanJob, t_req: float, future: Future | None, outcome: ReplanOutcome | None) -> None:
+    def __init__(
+        self, job: ReplanJob, t_req: float, future: Future | None, outcome: ReplanOutcome | None
+    ) -> None:
         self.job = job
         self.t_req = t_req
         self.future = future
@@ -109,9 +117,18 @@ class _Pending:
 class _Drive:
     """One simulated drive (see :func:`drive`)."""
 
-    def __init__(self, scenario: Any, replanner: str, seed: int, opts: DriveOptions, sensor: SensorOptions,
-                 roulette: RouletteOptions, tracker: TrackerOptions, speed: SpeedOptions,
-                 replan: ReplanOptions) -> None:
+    def __init__(
+        self,
+        scenario: Any,
+        replanner: str,
+        seed: int,
+        opts: DriveOptions,
+        sensor: SensorOptions,
+        roulette: RouletteOptions,
+        tracker: TrackerOptions,
+        speed: SpeedOptions,
+        replan: ReplanOptions,
+    ) -> None:
         self.scn = scenario
         self.opts = opts
         self.speed_opts = speed
@@ -124,7 +141,9 @@ class _Drive:
         self.latency_model = opts.effective_latency_model
         self.world = World(self.grid, scenario.hidden_obstacles, moving_obstacles_of(scenario))
         method = replan.method or scenario.planner.method
-        radius = replan.safety_margin_m + (0.0 if method in BODY_CHECKING_METHODS else self.vehicle.inscribed_radius_m)
+        radius = replan.safety_margin_m + (
+            0.0 if method in BODY_CHECKING_METHODS else self.vehicle.inscribed_radius_m
+        )
         self.planning = PlanningMap(self.grid, self.world.known_cost, radius, scenario.goal)
         self.sensor = Sensor(self.grid, sensor)
         self.roulette = Roulette(roulette, seed)
@@ -139,8 +158,12 @@ class _Drive:
         self.terrain = np.asarray(scenario.terrain)
         self.options_record = {
             "drive": dataclasses.asdict(opts),
-            **{k: dataclasses.asdict(v) for k, v in zip(
-                OPTION_GROUPS, (sensor, roulette, tracker, speed, replan), strict=True)},
+            **{
+                k: dataclasses.asdict(v)
+                for k, v in zip(
+                    OPTION_GROUPS, (sensor, roulette, tracker, speed, replan), strict=True
+                )
+            },
         }
         # state
         self.pose = (float(scenario.start[0]), float(scenario.start[1]), float(scenario.heading))
@@ -160,7 +183,9 @@ class _Drive:
         self.events: list[dict[str, Any]] = []
         self.paths: list[tuple[float, np.ndarray]] = []
         self.changes: list[tuple[float, np.ndarray, np.ndarray]] = []
-        self.rec: dict[str, list[float]] = {k: [] for k in ("t", "x", "y", "yaw", "v", "steer", "cte")}
+        self.rec: dict[str, list[float]] = {
+            k: [] for k in ("t", "x", "y", "yaw", "v", "steer", "cte")
+        }
         self.distance = 0.0
         self.collisions = 0
         self._truth_version = -1
@@ -174,7 +199,15 @@ class _Drive:
     def job(self, reason: str, s_vehicle: float) -> ReplanJob:
         assert self.track is not None
         updates, self.updates = self.updates, []
-        return ReplanJob(reason, self.pose, self.track, s_vehicle, self.blocked, self.planning.snapshot(), updates)
+        return ReplanJob(
+            reason,
+            self.pose,
+            self.track,
+            s_vehicle,
+            self.blocked,
+            self.planning.snapshot(),
+            updates,
+        )
 
     def adopt(self, xy: np.ndarray) -> None:
         self.track = TrackPath(xy, self.res)
@@ -208,7 +241,9 @@ class _Drive:
         if b <= a:
             return math.inf
         kap = np.maximum(tp.curvature[a:b], 1e-9)
-        allowed = np.sqrt(o.lateral_accel_mps2 / kap + 2.0 * o.decel_mps2 * np.maximum(tp.s[a:b] - s_near, 0.0))
+        allowed = np.sqrt(
+            o.lateral_accel_mps2 / kap + 2.0 * o.decel_mps2 * np.maximum(tp.s[a:b] - s_near, 0.0)
+        )
         return float(allowed.min())
 
     def obstacle_distance(self) -> float:
@@ -264,7 +299,9 @@ class _Drive:
         touches anything.
         """
         o = self.opts
-        reach = self.v * self.v / (2.0 * o.failsafe_decel_mps2) + o.failsafe_margin_m + self.v * o.dt_s
+        reach = (
+            self.v * self.v / (2.0 * o.failsafe_decel_mps2) + o.failsafe_margin_m + self.v * o.dt_s
+        )
         g = self.grid
         x, y, _ = self.pose
         gx, gy = g.world_to_grid((x, y))
@@ -299,7 +336,9 @@ class _Drive:
     def request(self, reason: str, s_near: float) -> None:
         job = self.job(reason, s_near)
         if self.executor is not None:
-            self.pending = _Pending(job, self.t, self.executor.submit(self.replanner.replan, job), None)
+            self.pending = _Pending(
+                job, self.t, self.executor.submit(self.replanner.replan, job), None
+            )
         else:
             self.pending = _Pending(job, self.t, None, self.replanner.replan(job))
 
@@ -328,7 +367,11 @@ class _Drive:
         assert p is not None
         out = p.result()
         self.pending = None
-        self.replans.append(ReplanRecord(p.t_req, out.elapsed_s, ready - p.t_req, out.method, p.job.reason, out.status))
+        self.replans.append(
+            ReplanRecord(
+                p.t_req, out.elapsed_s, ready - p.t_req, out.method, p.job.reason, out.status
+            )
+        )
         if out.xy is None:
             return out.reason or "no path to the goal on the known map"
         self.adopt(out.xy)
@@ -342,28 +385,47 @@ class _Drive:
         """Steering, target speed, deceleration limit and cross-track error for the state now."""
         assert self.track is not None
         o = self.speed_opts
-        cmd = self.tracker.command(self.pose, self.v, self.track, self.hint,
-                                   self.obstacle_distance() if self.tracker.options.method == "regulated" else math.inf)
+        cmd = self.tracker.command(
+            self.pose,
+            self.v,
+            self.track,
+            self.hint,
+            self.obstacle_distance() if self.tracker.options.method == "regulated" else math.inf,
+        )
         self.hint = cmd.s_near
-        target = min(self.nominal, self.terrain_speed(), self.curvature_speed(cmd.s_near), cmd.speed_cap_mps)
+        target = min(
+            self.nominal, self.terrain_speed(), self.curvature_speed(cmd.s_near), cmd.speed_cap_mps
+        )
         d_goal = self.track.length - cmd.s_near
         target = min(target, max(math.sqrt(2.0 * o.decel_mps2 * max(d_goal, 0.0)), o.min_speed_mps))
         decel = o.decel_mps2
         if self.recovery_left > 0.0:
-            return 0.0, -self.opts.recovery_speed_mps, self.opts.failsafe_decel_mps2, cmd.cross_track_m
+            return (
+                0.0,
+                -self.opts.recovery_speed_mps,
+                self.opts.failsafe_decel_mps2,
+                cmd.cross_track_m,
+            )
         if self.emergency():
             if self.v < 0.3 and self.pending is None:
                 # Stopped and still unable to go on: back up straight, then re-plan (a recovery
                 # behaviour, like nav2's BackUp); give up after max_recoveries.
                 if self.recoveries >= self.opts.max_recoveries:
-                    self.stuck = (f"stuck at ({self.pose[0]:.1f}, {self.pose[1]:.1f}) m: no drivable way on "
-                                  f"after {self.recoveries} recoveries")
+                    self.stuck = (
+                        f"stuck at ({self.pose[0]:.1f}, {self.pose[1]:.1f}) m: no drivable way on "
+                        f"after {self.recoveries} recoveries"
+                    )
                 else:
                     self.recoveries += 1
                     self.recovery_left = self.opts.recovery_backup_m
                     self.event("recovery", x=self.pose[0], y=self.pose[1])
                     self.v = 0.0
-                    return 0.0, -self.opts.recovery_speed_mps, self.opts.failsafe_decel_mps2, cmd.cross_track_m
+                    return (
+                        0.0,
+                        -self.opts.recovery_speed_mps,
+                        self.opts.failsafe_decel_mps2,
+                        cmd.cross_track_m,
+                    )
             if not self.stopping:
                 self.stopping = True
                 self.event("emergency-stop", speed_mps=self.v)
@@ -423,7 +485,9 @@ class _Drive:
     def sense_and_scan(self, s_near: float) -> None:
         w = self.world
         if self.roulette.active and self.track is not None:
-            ob = self.roulette.spin(self.grid, self.track.xy, self.track.s, s_near, self.pose[:2], self.body_r)
+            ob = self.roulette.spin(
+                self.grid, self.track.xy, self.track.s, s_near, self.pose[:2], self.body_r
+            )
             if ob is not None:
                 w.add_obstacle(ob)
                 self.event("roulette", center=list(ob.center), size_m=ob.size)
@@ -439,17 +503,32 @@ class _Drive:
                 self._dirty = True
         if self._dirty or self.blocked is not None:
             assert self.track is not None
-            self.blocked = find_blocked(self.track, s_near, self.planning.lethal, self.grid, w.known_lethal,
-                                        self.pose[:2], self.planning.radius_m + self.res)
+            self.blocked = find_blocked(
+                self.track,
+                s_near,
+                self.planning.lethal,
+                self.grid,
+                w.known_lethal,
+                self.pose[:2],
+                self.planning.radius_m + self.res,
+            )
             self._dirty = False
 
     def run(self, progress: Callable[[float], None] | None = None) -> DriveLog:
         o = self.opts
         every = max(1, round(1.0 / o.dt_s))  # progress reports once per simulated second
-        start_job = ReplanJob("initial", self.pose, TrackPath([self.pose[:2]], self.res), 0.0, None,
-                              self.planning.snapshot())
+        start_job = ReplanJob(
+            "initial",
+            self.pose,
+            TrackPath([self.pose[:2]], self.res),
+            0.0,
+            None,
+            self.planning.snapshot(),
+        )
         first = self.replanner.initial(start_job)
-        self.event("initial-plan", method=first.method, status=first.status, elapsed_s=first.elapsed_s)
+        self.event(
+            "initial-plan", method=first.method, status=first.status, elapsed_s=first.elapsed_s
+        )
         if first.xy is None:
             return self.finish("unreachable", f"no initial path: {first.reason}")
         self.adopt(first.xy)
@@ -468,8 +547,11 @@ class _Drive:
                 s_near, cte = self.track.nearest(self.pose[0], self.pose[1], self.hint)
                 self.sense_and_scan(s_near)
                 if np.isinf(self.planning.known[giy, gix]):
-                    return self.finish("unreachable", f"goal ({goal[0]:g}, {goal[1]:g}) m is covered by an obstacle "
-                                       f"(seen at t = {self.t:.1f} s)")
+                    return self.finish(
+                        "unreachable",
+                        f"goal ({goal[0]:g}, {goal[1]:g}) m is covered by an obstacle "
+                        f"(seen at t = {self.t:.1f} s)",
+                    )
                 if self.pending is None:
                     if len(self.replans) >= o.max_replans:
                         return self.finish("unreachable", f"gave up after {o.max_replans} re-plans")
@@ -480,7 +562,9 @@ class _Drive:
                         self.request("off-course", s_near)
                 if k == n_steps:
                     self.record(0.0, cte)
-                    return self.finish("timeout", f"goal not reached within max_time_s = {o.max_time_s:g} s")
+                    return self.finish(
+                        "timeout", f"goal not reached within max_time_s = {o.max_time_s:g} s"
+                    )
                 remaining = o.dt_s
                 steer, target, decel, cte = self.control()
                 if self.stuck is not None:
@@ -497,9 +581,15 @@ class _Drive:
                         why = self.finish_replan(max(ready, self.t))
                         if why is not None:
                             return self.finish("unreachable", why)
-                        self.blocked = find_blocked(self.track, self.track.nearest(*self.pose[:2])[0],
-                                                    self.planning.lethal, self.grid, self.world.known_lethal,
-                                                    self.pose[:2], self.planning.radius_m + self.res)
+                        self.blocked = find_blocked(
+                            self.track,
+                            self.track.nearest(*self.pose[:2])[0],
+                            self.planning.lethal,
+                            self.grid,
+                            self.world.known_lethal,
+                            self.pose[:2],
+                            self.planning.radius_m + self.res,
+                        )
                         steer, target, decel, _ = self.control()
                 self.integrate(remaining, steer, target, decel)
                 self.t = (k + 1) * o.dt_s
@@ -507,8 +597,11 @@ class _Drive:
                 if self.collides():
                     self.collisions += 1
                     self.record(0.0, self.track.nearest(*self.pose[:2], self.hint)[1])
-                    return self.finish("collision", f"the body met an obstacle at ({self.pose[0]:.2f}, "
-                                       f"{self.pose[1]:.2f}) m, t = {self.t:.1f} s")
+                    return self.finish(
+                        "collision",
+                        f"the body met an obstacle at ({self.pose[0]:.2f}, "
+                        f"{self.pose[1]:.2f}) m, t = {self.t:.1f} s",
+                    )
                 if math.hypot(self.pose[0] - goal[0], self.pose[1] - goal[1]) <= o.goal_tolerance_m:
                     self.record(0.0, self.track.nearest(*self.pose[:2], self.hint)[1])
                     return self.finish("reached", "")
@@ -616,7 +709,9 @@ def drive(
 
         scenario = load_scenario(scenario)
     if not hasattr(scenario, "grid") or not hasattr(scenario, "vehicle"):
-        raise InvalidParameter(f"scenario: must be a Scenario, a built-in name or a path, got {type(scenario).__name__}")
+        raise InvalidParameter(
+            f"scenario: must be a Scenario, a built-in name or a path, got {type(scenario).__name__}"
+        )
     section = validate_drive_section(getattr(scenario, "drive", None), "drive")
     name = replanner if replanner is not None else (section["replanner"] or "incremental")
     if not isinstance(name, str) or name not in REPLANNERS:
@@ -624,12 +719,26 @@ def drive(
     seed_v = seed if seed is not None else (section["seed"] if section["seed"] is not None else 0)
     seed_v = check_int_range("seed", seed_v, 0)
     groups = {}
-    for key, user in (("sensor", sensor), ("roulette", roulette), ("tracker", tracker), ("speed", speed),
-                      ("replan", replan)):
+    for key, user in (
+        ("sensor", sensor),
+        ("roulette", roulette),
+        ("tracker", tracker),
+        ("speed", speed),
+        ("replan", replan),
+    ):
         groups[key] = _merge(OPTION_GROUPS[key], section[key], user, key)
     base_opts = _merge(DriveOptions, section["options"], options, "options")
     if drive_options:
         base_opts = _merge(DriveOptions, base_opts, drive_options, "drive")
-    sim = _Drive(scenario, name, seed_v, base_opts, groups["sensor"], groups["roulette"], groups["tracker"],
-                 groups["speed"], groups["replan"])
+    sim = _Drive(
+        scenario,
+        name,
+        seed_v,
+        base_opts,
+        groups["sensor"],
+        groups["roulette"],
+        groups["tracker"],
+        groups["speed"],
+        groups["replan"],
+    )
     return sim.run(progress)

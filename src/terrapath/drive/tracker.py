@@ -56,14 +56,18 @@ class TrackPath:
     def __init__(self, xy: Any, spacing_m: float, curvature_window_m: float = 1.0) -> None:
         p = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
         if len(p) == 0 or not np.isfinite(p).all():
-            raise InvalidParameter(f"path: must hold at least one finite point, got shape {p.shape}")
+            raise InvalidParameter(
+                f"path: must hold at least one finite point, got shape {p.shape}"
+            )
         keep = np.ones(len(p), dtype=bool)
         keep[1:] = np.hypot(*np.diff(p, axis=0).T) > 1e-9
         p = p[keep]
         if len(p) == 1:
             p = np.vstack([p, p + np.array([[1e-6, 0.0]])])
         seg = np.diff(p, axis=0)
-        n = np.maximum(1, np.ceil(np.hypot(seg[:, 0], seg[:, 1]) / spacing_m - 1e-9)).astype(np.int64)
+        n = np.maximum(1, np.ceil(np.hypot(seg[:, 0], seg[:, 1]) / spacing_m - 1e-9)).astype(
+            np.int64
+        )
         idx = np.repeat(np.arange(len(n)), n)
         frac = (np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)) / n[idx]
         dense = np.vstack([p[idx] + frac[:, None] * seg[idx], p[-1:]])
@@ -75,7 +79,9 @@ class TrackPath:
         self.seg_yaw = np.arctan2(d[:, 1], d[:, 0])
         self.length = float(self.s[-1])
         # Cumulative signed turning T(s) at the nodes; curvature over a window of +/- h.
-        turn = np.concatenate([[0.0], np.cumsum((np.diff(self.seg_yaw) + math.pi) % (2 * math.pi) - math.pi), [0.0]])
+        turn = np.concatenate(
+            [[0.0], np.cumsum((np.diff(self.seg_yaw) + math.pi) % (2 * math.pi) - math.pi), [0.0]]
+        )
         turn[-1] = turn[-2]
         h = float(curvature_window_m)
         lo = np.interp(self.s - h, self.s, turn)
@@ -95,7 +101,9 @@ class TrackPath:
         i = int(np.clip(np.searchsorted(self.s, s, side="right") - 1, 0, len(self.seg_yaw) - 1))
         return float(self.seg_yaw[i])
 
-    def nearest(self, x: float, y: float, hint_s: float | None = None, window_m: float = 8.0) -> tuple[float, float]:
+    def nearest(
+        self, x: float, y: float, hint_s: float | None = None, window_m: float = 8.0
+    ) -> tuple[float, float]:
         """Arc length and distance of the point of the path nearest ``(x, y)``.
 
         With ``hint_s`` only the part ``[hint_s - 2, hint_s + window_m]`` is searched (the
@@ -132,7 +140,9 @@ class TrackPath:
         return float(self.s[a + k] + t[k] * self.seg_len[a + k]), float(math.sqrt(dist2[k]))
 
 
-def pure_pursuit_steer(pose: Any, target: Any, wheelbase_m: float, max_steer_rad: float) -> tuple[float, float]:
+def pure_pursuit_steer(
+    pose: Any, target: Any, wheelbase_m: float, max_steer_rad: float
+) -> tuple[float, float]:
     """Pure-pursuit steering towards a world ``target`` from rear-axle ``pose`` ``(x, y, yaw)``.
 
     Returns
@@ -154,8 +164,14 @@ def pure_pursuit_steer(pose: Any, target: Any, wheelbase_m: float, max_steer_rad
 
 
 def stanley_steer(
-    pose: Any, path: TrackPath, speed_mps: float, wheelbase_m: float, max_steer_rad: float,
-    gain: float, softening_mps: float, hint_s: float | None = None,
+    pose: Any,
+    path: TrackPath,
+    speed_mps: float,
+    wheelbase_m: float,
+    max_steer_rad: float,
+    gain: float,
+    softening_mps: float,
+    hint_s: float | None = None,
 ) -> float:
     """Stanley steering (front-axle reference), saturated at ``+/- max_steer_rad``."""
     x, y, yaw = pose
@@ -210,7 +226,11 @@ class Tracker:
         self.nominal_mps = float(nominal_mps)
 
     def command(
-        self, pose: Any, speed_mps: float, path: TrackPath, hint_s: float | None = None,
+        self,
+        pose: Any,
+        speed_mps: float,
+        path: TrackPath,
+        hint_s: float | None = None,
         obstacle_distance_m: float = math.inf,
     ) -> TrackCommand:
         """Steering for rear-axle ``pose`` at ``speed_mps`` on ``path``.
@@ -223,8 +243,16 @@ class Tracker:
         x, y, _ = pose
         s_near, cte = path.nearest(x, y, hint_s)
         if o.method == "stanley":
-            steer = stanley_steer(pose, path, speed_mps, v.wheelbase_m, v.max_steer_rad,
-                                  o.stanley_gain, o.stanley_softening_mps, s_near)
+            steer = stanley_steer(
+                pose,
+                path,
+                speed_mps,
+                v.wheelbase_m,
+                v.max_steer_rad,
+                o.stanley_gain,
+                o.stanley_softening_mps,
+                s_near,
+            )
             return TrackCommand(steer, s_near, cte, 0.0, math.inf)
         look = o.lookahead_m + o.lookahead_gain * cte
         if o.method == "regulated":
@@ -239,5 +267,8 @@ class Tracker:
             if radius < o.regulated_min_radius_m:
                 cap = self.nominal_mps * max(radius / o.regulated_min_radius_m, o.proximity_floor)
             if obstacle_distance_m < o.proximity_m:
-                cap = min(cap, self.nominal_mps * max(obstacle_distance_m / o.proximity_m, o.proximity_floor))
+                cap = min(
+                    cap,
+                    self.nominal_mps * max(obstacle_distance_m / o.proximity_m, o.proximity_floor),
+                )
         return TrackCommand(steer, s_near, cte, look, cap)

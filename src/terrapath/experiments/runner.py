@@ -50,7 +50,14 @@ from ..errors import InvalidParameter, ScenarioError
 from .spec import SweepSpec, load_spec
 from .sweep import Run, columns, execute_run, expand, summary_tables
 
-__all__ = ["Journal", "SweepResult", "atomic_write_bytes", "atomic_write_text", "run_sweep", "warm_worker"]
+__all__ = [
+    "Journal",
+    "SweepResult",
+    "atomic_write_bytes",
+    "atomic_write_text",
+    "run_sweep",
+    "warm_worker",
+]
 
 JOURNAL_NAME = "journal.jsonl"
 _DIED = "WorkerDied: the worker process running this run died twice"
@@ -200,8 +207,13 @@ def _context() -> Any:
     return ctx
 
 
-def _run_pool(runs: list[Run], workers: int, spec: SweepSpec, on_row: Callable[[dict], None],
-              on_ready: Callable[[], None]) -> int:
+def _run_pool(
+    runs: list[Run],
+    workers: int,
+    spec: SweepSpec,
+    on_row: Callable[[dict], None],
+    on_ready: Callable[[], None],
+) -> int:
     """Run ``runs`` in a warm local pool; ``on_row`` is called (in this process) per completed run.
 
     Returns the number of pools replaced after a worker died.
@@ -219,8 +231,12 @@ def _run_pool(runs: list[Run], workers: int, spec: SweepSpec, on_row: Callable[[
         restarts += 1
         n = max(1, min(workers, len(pending) + len(suspects)))
         barrier = ctx.Barrier(n)
-        pool = ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=_pool_init,
-                                   initargs=(tuple(spec.methods), spec.drive, barrier))
+        pool = ProcessPoolExecutor(
+            max_workers=n,
+            mp_context=ctx,
+            initializer=_pool_init,
+            initargs=(tuple(spec.methods), spec.drive, barrier),
+        )
         in_flight: dict[Any, Run] = {}
         current: Run | None = None
         try:
@@ -265,8 +281,17 @@ def _run_pool(runs: list[Run], workers: int, spec: SweepSpec, on_row: Callable[[
 
 
 def _error_row(run: Run, message: str) -> dict[str, Any]:
-    return {"run_id": run.run_id, "scenario": run.scenario.label, "method": run.method, **dict(run.params),
-            "seed": run.seed, "status": "error", "error": message, "plan_total_s": 0.0, "run_wall_s": 0.0}
+    return {
+        "run_id": run.run_id,
+        "scenario": run.scenario.label,
+        "method": run.method,
+        **dict(run.params),
+        "seed": run.seed,
+        "status": "error",
+        "error": message,
+        "plan_total_s": 0.0,
+        "run_wall_s": 0.0,
+    }
 
 
 def _dask_client(address: str, workers: int, connect_timeout_s: float) -> tuple[Any, Any]:
@@ -279,8 +304,13 @@ def _dask_client(address: str, workers: int, connect_timeout_s: float) -> tuple[
     import logging
 
     if address == "local":
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=logging.ERROR)
+        cluster = LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+        )
         return Client(cluster), cluster
     try:
         return Client(address, timeout=f"{connect_timeout_s}s"), None
@@ -291,8 +321,15 @@ def _dask_client(address: str, workers: int, connect_timeout_s: float) -> tuple[
         ) from None
 
 
-def _run_dask(runs: list[Run], address: str, workers: int, spec: SweepSpec, on_row: Callable[[dict], None],
-              on_ready: Callable[[], None], connect_timeout_s: float) -> None:
+def _run_dask(
+    runs: list[Run],
+    address: str,
+    workers: int,
+    spec: SweepSpec,
+    on_row: Callable[[dict], None],
+    on_ready: Callable[[], None],
+    connect_timeout_s: float,
+) -> None:
     client, cluster = _dask_client(address, workers, connect_timeout_s)
     try:
         from dask.distributed import as_completed
@@ -309,7 +346,10 @@ def _run_dask(runs: list[Run], address: str, workers: int, spec: SweepSpec, on_r
             try:
                 row = f.result()
             except Exception as exc:  # e.g. KilledWorker after the cluster's retries
-                row = _error_row(by_key[f.key], f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}")
+                row = _error_row(
+                    by_key[f.key],
+                    f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}",
+                )
             on_row(row)
             f.release()
     finally:
@@ -373,12 +413,22 @@ def _csv_text(cols: Sequence[str], rows: Iterable[Mapping[str, Any]]) -> str:
     w = csv.DictWriter(buf, fieldnames=list(cols), extrasaction="ignore", lineterminator="\n")
     w.writeheader()
     for r in rows:
-        w.writerow({c: ("" if r.get(c) is None else (repr(r[c]) if isinstance(r.get(c), float) else r[c]))
-                    for c in cols})
+        w.writerow(
+            {
+                c: (
+                    ""
+                    if r.get(c) is None
+                    else (repr(r[c]) if isinstance(r.get(c), float) else r[c])
+                )
+                for c in cols
+            }
+        )
     return buf.getvalue()
 
 
-def _write_parquet(path: FsPath, cols: Sequence[str], rows: Sequence[Mapping[str, Any]]) -> FsPath | None:
+def _write_parquet(
+    path: FsPath, cols: Sequence[str], rows: Sequence[Mapping[str, Any]]
+) -> FsPath | None:
     try:
         import pyarrow as pa
         import pyarrow.parquet as pq
@@ -440,8 +490,14 @@ def run_sweep(
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise InvalidParameter(f"--workers: must be an integer >= 1, got {workers!r}")
     if scheduler is not None and (not isinstance(scheduler, str) or not scheduler.strip()):
-        raise InvalidParameter(f"--scheduler: must be 'local' or a Dask scheduler address, got {scheduler!r}")
-    out = FsPath(out_dir) if out_dir is not None else FsPath(f"sweep-{spec.name}{'-quick' if reduced else ''}")
+        raise InvalidParameter(
+            f"--scheduler: must be 'local' or a Dask scheduler address, got {scheduler!r}"
+        )
+    out = (
+        FsPath(out_dir)
+        if out_dir is not None
+        else FsPath(f"sweep-{spec.name}{'-quick' if reduced else ''}")
+    )
     if out.exists() and not out.is_dir():
         raise InvalidParameter(f"--out: {str(out)!r} exists and is not a folder")
     runs = expand(spec)
@@ -462,8 +518,14 @@ def run_sweep(
             if show:
                 from tqdm import tqdm
 
-                bar = tqdm(total=len(runs), initial=n_skipped, desc=spec.name, unit="run", file=sys.stderr,
-                           dynamic_ncols=True)
+                bar = tqdm(
+                    total=len(runs),
+                    initial=n_skipped,
+                    desc=spec.name,
+                    unit="run",
+                    file=sys.stderr,
+                    dynamic_ncols=True,
+                )
             t_ready = [time.perf_counter()]
 
             def on_ready() -> None:
@@ -483,7 +545,9 @@ def run_sweep(
                     restarts = _run_pool(todo, workers, spec, on_row, on_ready)
                 else:
                     backend = "dask"
-                    _run_dask(todo, scheduler.strip(), workers, spec, on_row, on_ready, connect_timeout_s)
+                    _run_dask(
+                        todo, scheduler.strip(), workers, spec, on_row, on_ready, connect_timeout_s
+                    )
             finally:
                 if bar is not None:
                     bar.close()
@@ -498,9 +562,19 @@ def run_sweep(
     summary = summary_tables(spec, rows)
     files["summary"] = atomic_write_text(out / "summary.md", summary)
     return SweepResult(
-        spec=spec, rows=rows, out_dir=out, files=files, summary=summary, n_ran=len(todo), n_skipped=n_skipped,
-        wall_s=time.perf_counter() - t_start, run_wall_s=run_wall, workers=workers, backend=backend,
-        errors=[r for r in rows if r.get("status") != "ok"], restarts=restarts,
+        spec=spec,
+        rows=rows,
+        out_dir=out,
+        files=files,
+        summary=summary,
+        n_ran=len(todo),
+        n_skipped=n_skipped,
+        wall_s=time.perf_counter() - t_start,
+        run_wall_s=run_wall,
+        workers=workers,
+        backend=backend,
+        errors=[r for r in rows if r.get("status") != "ok"],
+        restarts=restarts,
     )
 
 

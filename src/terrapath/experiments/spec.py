@@ -75,7 +75,14 @@ BUILTIN_SPECS = (
 )
 
 #: Metric columns of every run (units in the names); ``time_ms`` is the median of ``runs``.
-PLAN_METRICS = ("time_ms", "length_m", "cost", "max_heading_change_deg", "min_clearance_m", "expansions")
+PLAN_METRICS = (
+    "time_ms",
+    "length_m",
+    "cost",
+    "max_heading_change_deg",
+    "min_clearance_m",
+    "expansions",
+)
 #: Metric columns of a run that drives (``tp.drive``).
 DRIVE_METRICS = ("drive_time_s", "distance_m", "replans", "collisions")
 
@@ -274,7 +281,9 @@ def _strip(tp: Any) -> Any:
             tp = typing.get_args(tp)[0]
         elif origin in (Union, types.UnionType):
             args = [a for a in typing.get_args(tp) if a is not type(None)]
-            models = [a for a in map(_strip, args) if isinstance(a, type) and issubclass(a, BaseModel)]
+            models = [
+                a for a in map(_strip, args) if isinstance(a, type) and issubclass(a, BaseModel)
+            ]
             if len(args) == 1:
                 tp = args[0]
             elif models:
@@ -332,17 +341,26 @@ def _format(exc: ValidationError, source: str) -> str:
         if kind == "missing":
             msg = "required key is missing"
         elif kind == "extra_forbidden":
-            fields = _fields_at(tuple(p for p in raw[:-1] if not (isinstance(p, str) and _UNION_TAGS.match(p))))
+            fields = _fields_at(
+                tuple(p for p in raw[:-1] if not (isinstance(p, str) and _UNION_TAGS.match(p)))
+            )
             msg = "unknown key" + (f"; expected one of {', '.join(fields)}" if fields else "")
         elif kind == "too_short" and ctx.get("actual_length") == 0:
             msg = "must not be empty"
         elif kind in ("greater_than", "greater_than_equal", "less_than", "less_than_equal"):
-            sym = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<", "less_than_equal": "<="}[kind]
+            sym = {
+                "greater_than": ">",
+                "greater_than_equal": ">=",
+                "less_than": "<",
+                "less_than_equal": "<=",
+            }[kind]
             bound = next((v for k, v in ctx.items() if k in ("gt", "ge", "lt", "le")), "")
             msg = f"must be {sym} {bound}, got {got!r}"
         elif kind.endswith("_type") or kind.endswith("_parsing"):
             what = kind.split("_")[0]
-            msg = f"must be {'a mapping' if what in ('dict', 'model') else 'a ' + what}, got {got!r}"
+            msg = (
+                f"must be {'a mapping' if what in ('dict', 'model') else 'a ' + what}, got {got!r}"
+            )
         else:
             msg = f"{str(err['msg']).removeprefix('Value error, ')}, got {got!r}"
         key = _yaml_path(loc)
@@ -388,9 +406,14 @@ def param_kind(name: str, methods: Sequence[str]) -> str:
         return "map"
     if name in _drive_names():
         return "drive"
-    lacking = [m for m, f in zip(methods, fields, strict=True)
-               if name not in f and not (name in PLANNER_ALIASES and PLANNER_ALIASES[name][0] in f)]
-    if lacking and any(name in f or (name in PLANNER_ALIASES and PLANNER_ALIASES[name][0] in f) for f in fields):
+    lacking = [
+        m
+        for m, f in zip(methods, fields, strict=True)
+        if name not in f and not (name in PLANNER_ALIASES and PLANNER_ALIASES[name][0] in f)
+    ]
+    if lacking and any(
+        name in f or (name in PLANNER_ALIASES and PLANNER_ALIASES[name][0] in f) for f in fields
+    ):
         raise InvalidParameter(
             f"unknown parameter for method {lacking[0]!r} (it is an option of other methods only); "
             f"sweep it in a spec of methods that all have it"
@@ -430,8 +453,15 @@ def split_params(values: Mapping[str, Any], methods: Sequence[str]) -> dict[str,
     return out
 
 
-def _check_values(name: str, kind: str, values: Sequence[Any], methods: Sequence[str],
-                  fixed_planner: Mapping[str, Any], where: str, source: str) -> None:
+def _check_values(
+    name: str,
+    kind: str,
+    values: Sequence[Any],
+    methods: Sequence[str],
+    fixed_planner: Mapping[str, Any],
+    where: str,
+    source: str,
+) -> None:
     """Check every value of one parameter now, so that a bad value fails before anything runs."""
     from ..config import check_finite, check_positive, check_range, options_from
     from ..drive.options import validate_drive_section
@@ -469,27 +499,37 @@ def _check_values(name: str, kind: str, values: Sequence[Any], methods: Sequence
 def _builtin_scenario_data(name: str) -> dict[str, Any]:
     import yaml
 
-    text = resources.files("terrapath.scenarios").joinpath(f"{name}.yaml").read_text(encoding="utf-8")
+    text = (
+        resources.files("terrapath.scenarios").joinpath(f"{name}.yaml").read_text(encoding="utf-8")
+    )
     return yaml.safe_load(text)
 
 
-def _scenario_sources(ref: Any, where: str, base_dir: FsPath | None, source: str) -> list[ScenarioSource]:
+def _scenario_sources(
+    ref: Any, where: str, base_dir: FsPath | None, source: str
+) -> list[ScenarioSource]:
     import yaml
 
     from ..scenarios import BUILTIN_SCENARIOS
 
     if isinstance(ref, RandomRefModel):
         r = ref.random
-        dicts = random_field_dicts(r.count, r.seed, obstacles=r.obstacles, size_m=r.size_m,
-                                   resolution_m=r.resolution_m)
+        dicts = random_field_dicts(
+            r.count, r.seed, obstacles=r.obstacles, size_m=r.size_m, resolution_m=r.resolution_m
+        )
         return [ScenarioSource(f"random-{r.seed}-{i}", d) for i, d in enumerate(dicts)]
     if isinstance(ref, str):
         m = _RANDOM_RE.match(ref)
         if m:
             count, seed = int(m.group(1)), int(m.group(2))
             if not 1 <= count <= 1000:
-                raise ScenarioError(f"{source}: {where}: the map count must be in [1, 1000], got {count}")
-            return [ScenarioSource(f"random-{seed}-{i}", d) for i, d in enumerate(random_field_dicts(count, seed))]
+                raise ScenarioError(
+                    f"{source}: {where}: the map count must be in [1, 1000], got {count}"
+                )
+            return [
+                ScenarioSource(f"random-{seed}-{i}", d)
+                for i, d in enumerate(random_field_dicts(count, seed))
+            ]
         if ref in BUILTIN_SCENARIOS:
             return [ScenarioSource(ref, _builtin_scenario_data(ref))]
         file = ref
@@ -506,7 +546,9 @@ def _scenario_sources(ref: Any, where: str, base_dir: FsPath | None, source: str
     try:
         data = yaml.safe_load(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-        raise ScenarioError(f"{source}: {where}: cannot read scenario {str(path)!r} ({exc})") from None
+        raise ScenarioError(
+            f"{source}: {where}: cannot read scenario {str(path)!r} ({exc})"
+        ) from None
     from ..scenarios.schema import validate_scenario
 
     validate_scenario(data, f"{source}: {where} ({path})")
@@ -516,8 +558,15 @@ def _scenario_sources(ref: Any, where: str, base_dir: FsPath | None, source: str
 _SHAPES = ("circle", "rectangle", "line", "point")
 
 
-def random_field_dicts(count: int, seed: int, *, obstacles: int = 12, size_m: float = 100.0,
-                       resolution_m: float = 1.0, max_attempts: int = 100) -> list[dict[str, Any]]:
+def random_field_dicts(
+    count: int,
+    seed: int,
+    *,
+    obstacles: int = 12,
+    size_m: float = 100.0,
+    resolution_m: float = 1.0,
+    max_attempts: int = 100,
+) -> list[dict[str, Any]]:
     """``count`` random fields like the report's workspace, reproducible from ``seed``.
 
     Each map is ``size_m`` square with i.i.d. random terrain cost in [1, 3] (the report's style),
@@ -549,19 +598,42 @@ def random_field_dicts(count: int, seed: int, *, obstacles: int = 12, size_m: fl
                 c = [round(float(v), 1) for v in rng.uniform(5.0 * s, 95.0 * s, 2)]
                 if shape == "circle":
                     ratio = 1.0 if rng.random() < 0.5 else round(float(rng.uniform(0.5, 2.0)), 2)
-                    obs.append({"shape": "ellipse" if ratio != 1.0 else "circle", "center": c,
-                                "radius": round(float(rng.uniform(2.0, 7.0) * s), 1), "ratio": ratio})
+                    obs.append(
+                        {
+                            "shape": "ellipse" if ratio != 1.0 else "circle",
+                            "center": c,
+                            "radius": round(float(rng.uniform(2.0, 7.0) * s), 1),
+                            "ratio": ratio,
+                        }
+                    )
                 elif shape == "rectangle":
-                    obs.append({"shape": "rectangle", "center": c, "size": round(float(rng.uniform(2.0, 6.0) * s), 1),
-                                "ratio": round(float(rng.uniform(0.5, 2.0)), 2)})
+                    obs.append(
+                        {
+                            "shape": "rectangle",
+                            "center": c,
+                            "size": round(float(rng.uniform(2.0, 6.0) * s), 1),
+                            "ratio": round(float(rng.uniform(0.5, 2.0)), 2),
+                        }
+                    )
                 elif shape == "line":
-                    obs.append({"shape": "line", "center": c, "half_length": round(float(rng.uniform(5.0, 12.0) * s), 1),
-                                "orientation": "vertical" if rng.random() < 0.5 else "horizontal"})
+                    obs.append(
+                        {
+                            "shape": "line",
+                            "center": c,
+                            "half_length": round(float(rng.uniform(5.0, 12.0) * s), 1),
+                            "orientation": "vertical" if rng.random() < 0.5 else "horizontal",
+                        }
+                    )
                 else:
                     obs.append({"shape": "point", "center": c})
             data = {
-                "map": {"size_m": [size_m, size_m], "resolution_m": resolution_m,
-                        "terrain": {"random": {"low": 1.0, "high": 3.0, "seed": int(rng.integers(2**31))}}},
+                "map": {
+                    "size_m": [size_m, size_m],
+                    "resolution_m": resolution_m,
+                    "terrain": {
+                        "random": {"low": 1.0, "high": 3.0, "seed": int(rng.integers(2**31))}
+                    },
+                },
                 "obstacles": obs,
                 "field": {"max_cost": 25.0},
                 "start": {"x": start[0], "y": start[1], "heading_deg": 0.0},
@@ -579,8 +651,10 @@ def random_field_dicts(count: int, seed: int, *, obstacles: int = 12, size_m: fl
                 out.append(data)
                 break
         else:
-            raise ScenarioError(f"random maps: no free, connected draw for map {i} of seed {seed} "
-                                f"in {max_attempts} attempts (too many obstacles?)")
+            raise ScenarioError(
+                f"random maps: no free, connected draw for map {i} of seed {seed} "
+                f"in {max_attempts} attempts (too many obstacles?)"
+            )
     return out
 
 
@@ -599,13 +673,19 @@ def load_spec(name_or_path: str | os.PathLike[str], *, reduced: bool = False) ->
     import yaml
 
     if isinstance(name_or_path, str) and name_or_path in BUILTIN_SPECS:
-        text = resources.files(__package__).joinpath("specs", f"{name_or_path}.yaml").read_text(encoding="utf-8")
+        text = (
+            resources.files(__package__)
+            .joinpath("specs", f"{name_or_path}.yaml")
+            .read_text(encoding="utf-8")
+        )
         source, base_dir = name_or_path, None
     else:
         try:
             path = FsPath(os.fspath(name_or_path))
         except TypeError:
-            raise ScenarioError(f"spec: must be a built-in name or a path, got {type(name_or_path).__name__}") from None
+            raise ScenarioError(
+                f"spec: must be a built-in name or a path, got {type(name_or_path).__name__}"
+            ) from None
         if not path.is_file():
             raise ScenarioError(
                 f"spec: {str(name_or_path)!r} is neither a built-in sweep ({', '.join(BUILTIN_SPECS)}) "
@@ -621,7 +701,9 @@ def load_spec(name_or_path: str | os.PathLike[str], *, reduced: bool = False) ->
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
-        raise ScenarioError(f"{source}: invalid YAML{where}: {getattr(exc, 'problem', None) or exc}") from None
+        raise ScenarioError(
+            f"{source}: invalid YAML{where}: {getattr(exc, 'problem', None) or exc}"
+        ) from None
     return spec_from_dict(data, source=source, base_dir=base_dir, reduced=reduced)
 
 
@@ -629,8 +711,13 @@ def _param_values(v: Any) -> tuple[Any, ...]:
     return tuple(v.values) if isinstance(v, ParamModel) else tuple(v)
 
 
-def spec_from_dict(data: Any, *, source: str = "<spec>", base_dir: str | os.PathLike[str] | None = None,
-                   reduced: bool = False) -> SweepSpec:
+def spec_from_dict(
+    data: Any,
+    *,
+    source: str = "<spec>",
+    base_dir: str | os.PathLike[str] | None = None,
+    reduced: bool = False,
+) -> SweepSpec:
     """Validate parsed spec ``data`` (see the module docstring) into a :class:`SweepSpec`."""
     from ..search.planner import available_methods
 
@@ -667,7 +754,9 @@ def spec_from_dict(data: Any, *, source: str = "<spec>", base_dir: str | os.Path
             if q.params is not None:
                 unknown = sorted(set(q.params) - set(params_raw))
                 if unknown:
-                    raise ScenarioError(f"{source}: quick.params.{unknown[0]}: not a parameter of 'params'")
+                    raise ScenarioError(
+                        f"{source}: quick.params.{unknown[0]}: not a parameter of 'params'"
+                    )
                 params_raw.update(q.params)
             seeds = list(q.seeds) if q.seeds is not None else seeds
             runs = q.runs if q.runs is not None else runs
@@ -675,13 +764,18 @@ def spec_from_dict(data: Any, *, source: str = "<spec>", base_dir: str | os.Path
     for i, name in enumerate(methods):
         if name not in known:
             where = f"{method_key}[{i}]" if method_key.endswith("methods") else method_key
-            raise ScenarioError(f"{source}: {where}: unknown method {name!r}; expected one of {', '.join(known)}")
+            raise ScenarioError(
+                f"{source}: {where}: unknown method {name!r}; expected one of {', '.join(known)}"
+            )
     if len(set(methods)) != len(methods):
         raise ScenarioError(f"{source}: {method_key}: methods must be distinct, got {methods}")
 
     # Parameters: names first (all of them), then every value.
     kinds: dict[str, str] = {}
-    for section, names in (("fixed", list(m.fixed)), (f"{q_prefix}params" if q_prefix else "params", list(params_raw))):
+    for section, names in (
+        ("fixed", list(m.fixed)),
+        (f"{q_prefix}params" if q_prefix else "params", list(params_raw)),
+    ):
         for name in names:
             try:
                 kinds[name] = param_kind(name, methods)
@@ -689,8 +783,12 @@ def spec_from_dict(data: Any, *, source: str = "<spec>", base_dir: str | os.Path
                 raise ScenarioError(f"{source}: {section}.{name}: {exc}") from None
     dup = sorted(set(m.fixed) & set(params_raw))
     if dup:
-        raise ScenarioError(f"{source}: fixed.{dup[0]}: also in params; a parameter is either fixed or varied")
-    fixed_planner = split_params({k: v for k, v in m.fixed.items() if kinds[k] in ("planner", "alias")}, methods)["planner"]
+        raise ScenarioError(
+            f"{source}: fixed.{dup[0]}: also in params; a parameter is either fixed or varied"
+        )
+    fixed_planner = split_params(
+        {k: v for k, v in m.fixed.items() if kinds[k] in ("planner", "alias")}, methods
+    )["planner"]
     for name, value in m.fixed.items():
         _check_values(name, kinds[name], [value], methods, fixed_planner, f"fixed.{name}", source)
     params: list[tuple[str, tuple[Any, ...]]] = []
@@ -702,7 +800,11 @@ def spec_from_dict(data: Any, *, source: str = "<spec>", base_dir: str | os.Path
             raise ScenarioError(f"{source}: {where}: values must be distinct, got {list(values)}")
         _check_values(name, kinds[name], values, methods, fixed_planner, where, source)
         params.append((name, values))
-    drive = m.measure.drive or any(kinds[n] == "drive" for n in (*m.fixed, *params_raw)) or bool(m.drive)
+    drive = (
+        m.measure.drive
+        or any(kinds[n] == "drive" for n in (*m.fixed, *params_raw))
+        or bool(m.drive)
+    )
     if m.drive:
         from ..drive.options import validate_drive_section
 
@@ -727,20 +829,32 @@ def spec_from_dict(data: Any, *, source: str = "<spec>", base_dir: str | os.Path
     by = list(m.summary.by) if m.summary.by is not None else ["method", *names]
     for i, col in enumerate(by):
         if col not in ("method", "scenario", "seed", *names):
-            raise ScenarioError(f"{source}: summary.by[{i}]: unknown column {col!r}; expected method, scenario, "
-                                f"seed or a varied parameter ({', '.join(names) or 'none'})")
+            raise ScenarioError(
+                f"{source}: summary.by[{i}]: unknown column {col!r}; expected method, scenario, "
+                f"seed or a varied parameter ({', '.join(names) or 'none'})"
+            )
     summary_metrics = list(m.summary.metrics) if m.summary.metrics is not None else default_metrics
-    plot_y = list(m.plot.y) if m.plot.y is not None else [x for x in summary_metrics if x != "drive_outcome"]
+    plot_y = (
+        list(m.plot.y)
+        if m.plot.y is not None
+        else [x for x in summary_metrics if x != "drive_outcome"]
+    )
     for key, cols in (("summary.metrics", summary_metrics), ("plot.y", plot_y)):
         for i, col in enumerate(cols):
             if col not in metrics_all or (key == "plot.y" and col == "drive_outcome"):
-                raise ScenarioError(f"{source}: {key}[{i}]: unknown metric {col!r}; expected one of "
-                                    f"{', '.join(x for x in metrics_all if x != 'drive_outcome')}")
+                raise ScenarioError(
+                    f"{source}: {key}[{i}]: unknown metric {col!r}; expected one of "
+                    f"{', '.join(x for x in metrics_all if x != 'drive_outcome')}"
+                )
     if m.summary.baseline is not None and m.summary.baseline not in methods:
-        raise ScenarioError(f"{source}: summary.baseline: {m.summary.baseline!r} is not one of the methods")
+        raise ScenarioError(
+            f"{source}: summary.baseline: {m.summary.baseline!r} is not one of the methods"
+        )
     plot_x = m.plot.x if m.plot.x is not None else (names[0] if names else None)
     if plot_x is not None and plot_x not in names:
-        raise ScenarioError(f"{source}: plot.x: {plot_x!r} is not a varied parameter ({', '.join(names) or 'none'})")
+        raise ScenarioError(
+            f"{source}: plot.x: {plot_x!r} is not a varied parameter ({', '.join(names) or 'none'})"
+        )
     plot_by = m.plot.by or ("method" if len(methods) > 1 or len(scenarios) == 1 else "scenario")
     return SweepSpec(
         name=m.name or (source if source in BUILTIN_SPECS else FsPath(source).stem),

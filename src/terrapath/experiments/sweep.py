@@ -94,24 +94,58 @@ def expand(spec: SweepSpec) -> list[Run]:
     value_lists = [values for _, values in spec.params]
     out = []
     combos = list(itertools.product(*value_lists)) if value_lists else [()]
-    for scn, method, combo, seed in itertools.product(spec.scenarios, spec.methods, combos, spec.seeds):
+    for scn, method, combo, seed in itertools.product(
+        spec.scenarios, spec.methods, combos, spec.seeds
+    ):
         params = dict(zip(names, combo, strict=True))
         definition = json.dumps(
-            _plain({"scenario": scn.label, "data": scn.data, "method": method, "params": params,
-                    "fixed": spec.fixed, "seed": seed, "runs": spec.runs, "drive": spec.drive,
-                    "drive_options": spec.drive_options}),
-            sort_keys=True, default=repr,
+            _plain(
+                {
+                    "scenario": scn.label,
+                    "data": scn.data,
+                    "method": method,
+                    "params": params,
+                    "fixed": spec.fixed,
+                    "seed": seed,
+                    "runs": spec.runs,
+                    "drive": spec.drive,
+                    "drive_options": spec.drive_options,
+                }
+            ),
+            sort_keys=True,
+            default=repr,
         )
         digest = hashlib.sha1(definition.encode()).hexdigest()[:10]
         index = len(out)
-        out.append(Run(f"{index:05d}-{digest}", index, scn, method, params, dict(spec.fixed), seed, spec.runs,
-                       spec.drive, dict(spec.drive_options)))
+        out.append(
+            Run(
+                f"{index:05d}-{digest}",
+                index,
+                scn,
+                method,
+                params,
+                dict(spec.fixed),
+                seed,
+                spec.runs,
+                spec.drive,
+                dict(spec.drive_options),
+            )
+        )
     return out
 
 
 def columns(spec: SweepSpec) -> list[str]:
     """Column order of the tidy table."""
-    cols = ["run_id", "scenario", "method", *spec.param_names, "seed", "status", "error", "plan_status"]
+    cols = [
+        "run_id",
+        "scenario",
+        "method",
+        *spec.param_names,
+        "seed",
+        "status",
+        "error",
+        "plan_status",
+    ]
     cols += list(PLAN_METRICS)
     if spec.drive:
         cols += ["drive_outcome", *DRIVE_METRICS]
@@ -134,7 +168,11 @@ def _variant_data(source: ScenarioSource, method: str, values: Mapping[str, Any]
     if parts["vehicle"]:
         data["vehicle"] = {**dict(data.get("vehicle") or {}), **parts["vehicle"]}
     own = dict(data.get("planner") or {})
-    opts = {k: v for k, v in own.items() if k != "method"} if own.get("method", "astar") == method else {}
+    opts = (
+        {k: v for k, v in own.items() if k != "method"}
+        if own.get("method", "astar") == method
+        else {}
+    )
     opts.update(parts["planner"])
     data["planner"] = {"method": method, **opts}
     return data
@@ -152,7 +190,9 @@ def build_variant(source: ScenarioSource, method: str, values: Mapping[str, Any]
     key = json.dumps(_plain({"d": data, "b": source.base_dir}), sort_keys=True, default=repr)
     scn = _CACHE.get(key)
     if scn is None:
-        scn = scenario_from_dict(data, name=source.label, source=source.label, base_dir=source.base_dir)
+        scn = scenario_from_dict(
+            data, name=source.label, source=source.label, base_dir=source.base_dir
+        )
         _CACHE[key] = scn
         while len(_CACHE) > _CACHE_SIZE:
             _CACHE.popitem(last=False)
@@ -165,10 +205,14 @@ def _finite(x: float) -> float | None:
     return None if x is None or (isinstance(x, float) and math.isnan(x)) else x
 
 
-def drive_kwargs(values: Mapping[str, Any], method: str, drive_options: Mapping[str, Any]) -> dict[str, Any]:
+def drive_kwargs(
+    values: Mapping[str, Any], method: str, drive_options: Mapping[str, Any]
+) -> dict[str, Any]:
     """Keyword arguments of ``tp.drive`` for a run: ``threaded=False`` (deterministic), the spec's
     ``drive:`` section, then the run's drive parameters (group mappings merged)."""
-    kwargs: dict[str, Any] = {"threaded": False}  # the zero-latency model: a pure function of the run
+    kwargs: dict[str, Any] = {
+        "threaded": False
+    }  # the zero-latency model: a pure function of the run
     kwargs.update(dict(drive_options))
     for key, value in split_params(values, [method])["drive"].items():
         if isinstance(value, Mapping):
@@ -178,8 +222,15 @@ def drive_kwargs(values: Mapping[str, Any], method: str, drive_options: Mapping[
     return kwargs
 
 
-def measure_scenario(scn: Any, method: str, *, runs: int, drive: bool, seed: int = 0,
-                     drive_options: Mapping[str, Any] | None = None) -> dict[str, Any]:
+def measure_scenario(
+    scn: Any,
+    method: str,
+    *,
+    runs: int,
+    drive: bool,
+    seed: int = 0,
+    drive_options: Mapping[str, Any] | None = None,
+) -> dict[str, Any]:
     """Plan ``scn`` with ``method`` (its planner section holds the options) and measure it.
 
     Planning metrics come from :func:`terrapath.compare.compare_methods` (one warm-up plan, the
@@ -220,13 +271,29 @@ def measure_scenario(scn: Any, method: str, *, runs: int, drive: bool, seed: int
 def execute_run(run: Run) -> dict[str, Any]:
     """Measure one run; returns its row (errors are caught and recorded, never raised)."""
     t0 = time.perf_counter()
-    row: dict[str, Any] = {"run_id": run.run_id, "scenario": run.scenario.label, "method": run.method,
-                           **dict(run.params), "seed": run.seed, "status": "ok", "error": "", "plan_total_s": 0.0}
+    row: dict[str, Any] = {
+        "run_id": run.run_id,
+        "scenario": run.scenario.label,
+        "method": run.method,
+        **dict(run.params),
+        "seed": run.seed,
+        "status": "ok",
+        "error": "",
+        "plan_total_s": 0.0,
+    }
     try:
         values = {**dict(run.fixed), **dict(run.params)}
         scn = build_variant(run.scenario, run.method, values)
-        row.update(measure_scenario(scn, run.method, runs=run.runs, drive=run.drive, seed=run.seed,
-                                    drive_options=drive_kwargs(values, run.method, run.drive_options)))
+        row.update(
+            measure_scenario(
+                scn,
+                run.method,
+                runs=run.runs,
+                drive=run.drive,
+                seed=run.seed,
+                drive_options=drive_kwargs(values, run.method, run.drive_options),
+            )
+        )
     except Exception as exc:  # a failed run is a row, not the end of the sweep
         msg = str(exc).splitlines()[0] if str(exc) else ""
         row.update(status="error", error=f"{type(exc).__name__}: {msg}")
@@ -250,7 +317,9 @@ def _quartiles(xs: Sequence[float]) -> tuple[float, float]:
     return q[0], q[2]
 
 
-def group_stats(rows: Iterable[Mapping[str, Any]], by: Sequence[str], metric: str) -> list[dict[str, Any]]:
+def group_stats(
+    rows: Iterable[Mapping[str, Any]], by: Sequence[str], metric: str
+) -> list[dict[str, Any]]:
     """Median, quartiles, min, max and counts of ``metric`` per group of the ``by`` columns.
 
     Rows with ``status == "error"`` or no value count as failures (``n_failed``). Groups come in
@@ -266,7 +335,12 @@ def group_stats(rows: Iterable[Mapping[str, Any]], by: Sequence[str], metric: st
             groups[k], failed[k] = [], 0
             order.append(k)
         v = r.get(metric)
-        if r.get("status") != "ok" or v is None or v == "" or (isinstance(v, float) and not math.isfinite(v)):
+        if (
+            r.get("status") != "ok"
+            or v is None
+            or v == ""
+            or (isinstance(v, float) and not math.isfinite(v))
+        ):
             failed[k] += 1
         else:
             groups[k].append(v)
@@ -300,15 +374,21 @@ def summary_tables(spec: SweepSpec, rows: Sequence[Mapping[str, Any]]) -> str:
     if spec.description:
         lines += [spec.description.strip(), ""]
     n_combos = math.prod(len(v) for _, v in spec.params)
-    lines += [f"{len(rows)} runs ({n_err} failed): {len(spec.scenarios)} scenario(s) x {len(spec.methods)} method(s)"
-              f" x {n_combos} parameter combination(s) x {len(spec.seeds)} seed(s); time is the median of "
-              f"{spec.runs} timed run(s). Each cell: median [q1, q3] over scenarios and seeds.", ""]
+    lines += [
+        f"{len(rows)} runs ({n_err} failed): {len(spec.scenarios)} scenario(s) x {len(spec.methods)} method(s)"
+        f" x {n_combos} parameter combination(s) x {len(spec.seeds)} seed(s); time is the median of "
+        f"{spec.runs} timed run(s). Each cell: median [q1, q3] over scenarios and seeds.",
+        "",
+    ]
     stats = {m: group_stats(rows, by, m) for m in spec.summary_metrics}
     base = {}
     if spec.baseline is not None and "method" in by:
         for m in spec.summary_metrics:
-            base[m] = {tuple(e[c] for c in by if c != "method"): e.get("median")
-                       for e in stats[m] if e["method"] == spec.baseline}
+            base[m] = {
+                tuple(e[c] for c in by if c != "method"): e.get("median")
+                for e in stats[m]
+                if e["method"] == spec.baseline
+            }
     rel = [m for m in spec.summary_metrics if m in ("time_ms", "length_m", "drive_time_s")]
     header = [*by, *spec.summary_metrics]
     if base:
@@ -332,15 +412,25 @@ def summary_tables(spec: SweepSpec, rows: Sequence[Mapping[str, Any]]) -> str:
             for m in rel:
                 ref = base[m].get(tuple(g[c] for c in by if c != "method"))
                 med = stats[m][gi].get("median")
-                cells.append(f"{100.0 * (med - ref) / ref:+.1f} %" if ref and med is not None else "-")
+                cells.append(
+                    f"{100.0 * (med - ref) / ref:+.1f} %" if ref and med is not None else "-"
+                )
         failed = max(stats[m][gi]["n_failed"] for m in spec.summary_metrics)
         cells += [str(g["n"] + g["n_failed"]), str(failed)]
         lines.append("| " + " | ".join(cells) + " |")
     errors = [r for r in rows if r.get("status") != "ok"]
     if errors:
-        lines += ["", "## Failed runs", "", "| run_id | scenario | method | error |", "|---|---|---|---|"]
+        lines += [
+            "",
+            "## Failed runs",
+            "",
+            "| run_id | scenario | method | error |",
+            "|---|---|---|---|",
+        ]
         for r in errors[:20]:
-            lines.append(f"| {r['run_id']} | {r['scenario']} | {r['method']} | {r.get('error', '')} |")
+            lines.append(
+                f"| {r['run_id']} | {r['scenario']} | {r['method']} | {r.get('error', '')} |"
+            )
         if len(errors) > 20:
             lines.append(f"| ... | | | {len(errors) - 20} more |")
     return "\n".join(lines) + "\n"

@@ -65,7 +65,9 @@ class TuneResult:
 
     @property
     def best(self) -> TuneRow | None:
-        return next((r for r in self.rows if r.value == self.best_value and r.reached == r.drives), None)
+        return next(
+            (r for r in self.rows if r.value == self.best_value and r.reached == r.drives), None
+        )
 
     def table(self) -> str:
         """Markdown table: value, drive time, length, planning time, outcome (best marked)."""
@@ -75,11 +77,19 @@ class TuneResult:
         ]
         for r in self.rows:
             mark = "best" if self.best is r else ""
-            outcome = r.outcome if r.drives <= 1 else f"{r.outcome} ({r.reached}/{r.drives} reached)"
+            outcome = (
+                r.outcome if r.drives <= 1 else f"{r.outcome} ({r.reached}/{r.drives} reached)"
+            )
             if r.error:
                 outcome = f"error: {r.error}"
-            value = f"{r.value:g}" if isinstance(r.value, (int, float)) and not isinstance(r.value, bool) else str(r.value)
-            lines.append(f"| {value} | {_fmt(r.drive_time_s)} | {_fmt(r.length_m)} | {_fmt(r.time_ms)} | {outcome} | {mark} |")
+            value = (
+                f"{r.value:g}"
+                if isinstance(r.value, (int, float)) and not isinstance(r.value, bool)
+                else str(r.value)
+            )
+            lines.append(
+                f"| {value} | {_fmt(r.drive_time_s)} | {_fmt(r.length_m)} | {_fmt(r.time_ms)} | {outcome} | {mark} |"
+            )
         return "\n".join(lines)
 
 
@@ -150,7 +160,9 @@ def tune(
     if isinstance(scenario, (str, os.PathLike)):
         srcs = _scenario_sources(os.fspath(scenario), "scenario", None, "tune")
         if len(srcs) != 1:
-            raise ScenarioError(f"tune: scenario: expected one scenario, got {len(srcs)} from {scenario!r}")
+            raise ScenarioError(
+                f"tune: scenario: expected one scenario, got {len(srcs)} from {scenario!r}"
+            )
         source = srcs[0]
         own = source.data.get("planner") or {}
         own_method = own.get("method", "astar")
@@ -158,7 +170,9 @@ def tune(
         scn = scenario
         own_method = scenario.planner.method
     else:
-        raise InvalidParameter(f"scenario: must be a Scenario, a built-in name or a path, got {type(scenario).__name__}")
+        raise InvalidParameter(
+            f"scenario: must be a Scenario, a built-in name or a path, got {type(scenario).__name__}"
+        )
     if method is None:
         method = own_method
         try:
@@ -166,7 +180,9 @@ def tune(
         except InvalidParameter:
             method = "steering-lattice"
     if method not in available_methods():
-        raise InvalidParameter(f"--method: unknown method {method!r}; expected one of {', '.join(available_methods())}")
+        raise InvalidParameter(
+            f"--method: unknown method {method!r}; expected one of {', '.join(available_methods())}"
+        )
     try:
         kind = param_kind(param, [method])
     except InvalidParameter as exc:
@@ -176,7 +192,9 @@ def tune(
     except ScenarioError as exc:
         raise InvalidParameter(str(exc)) from None
     if scn is not None and kind == "map":
-        raise InvalidParameter(f"--param: {param} rebuilds the map; give the scenario as a name or file")
+        raise InvalidParameter(
+            f"--param: {param} rebuilds the map; give the scenario as a name or file"
+        )
 
     from ..search.planner import CAR_LIKE_METHODS
 
@@ -196,11 +214,15 @@ def tune(
                 variant = dataclasses.replace(
                     scn,
                     planner=PlannerConfig(method, {**own_opts, **parts["planner"]}),
-                    vehicle=dataclasses.replace(scn.vehicle, **parts["vehicle"]) if parts["vehicle"] else scn.vehicle,
+                    vehicle=dataclasses.replace(scn.vehicle, **parts["vehicle"])
+                    if parts["vehicle"]
+                    else scn.vehicle,
                 )
             kwargs = drive_kwargs(vals, method, drive_options)
             for seed in seeds:
-                m = measure_scenario(variant, method, runs=runs, drive=True, seed=seed, drive_options=kwargs)
+                m = measure_scenario(
+                    variant, method, runs=runs, drive=True, seed=seed, drive_options=kwargs
+                )
                 outcomes.append(m["drive_outcome"])
                 if m["drive_outcome"] == "reached":
                     times.append(m["drive_time_s"])
@@ -210,9 +232,18 @@ def tune(
             error = f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"
         reached = sum(o == "reached" for o in outcomes)
         common = max(set(outcomes), key=outcomes.count) if outcomes else "error"
-        rows.append(TuneRow(value, _median(times), _median(lengths), _median(plan_ms),
-                            "reached" if outcomes and reached == len(outcomes) else common, reached,
-                            len(seeds), error))
+        rows.append(
+            TuneRow(
+                value,
+                _median(times),
+                _median(lengths),
+                _median(plan_ms),
+                "reached" if outcomes and reached == len(outcomes) else common,
+                reached,
+                len(seeds),
+                error,
+            )
+        )
     ok = [r for r in rows if not r.error and r.reached == r.drives and r.drive_time_s is not None]
     best = min(ok, key=lambda r: r.drive_time_s).value if ok else None
     name = source.label if source is not None else getattr(scn, "name", "scenario")
@@ -235,4 +266,3 @@ def parse_values(text: str) -> list[Any]:
     if not out:
         raise InvalidParameter(f"--values: expected a comma-separated list of values, got {text!r}")
     return out
-

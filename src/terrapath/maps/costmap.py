@@ -200,8 +200,16 @@ class InflationOptions:
     inflation_radius_m: float | None = None
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "inscribed_radius_m", check_range("inscribed_radius_m", self.inscribed_radius_m, 0.0))
-        object.__setattr__(self, "cost_scaling_per_m", check_positive("cost_scaling_per_m", self.cost_scaling_per_m))
+        object.__setattr__(
+            self,
+            "inscribed_radius_m",
+            check_range("inscribed_radius_m", self.inscribed_radius_m, 0.0),
+        )
+        object.__setattr__(
+            self,
+            "cost_scaling_per_m",
+            check_positive("cost_scaling_per_m", self.cost_scaling_per_m),
+        )
         object.__setattr__(self, "max_cost", check_positive("max_cost", self.max_cost))
         r = check_optional_positive("inflation_radius_m", self.inflation_radius_m)
         if r is not None and r < self.inscribed_radius_m:
@@ -241,7 +249,9 @@ def inflation_cost(grid: GridMap, options: InflationOptions | None = None, **kw:
     d = clearance_m(grid, max_distance_m=reach)
     extra = np.zeros(grid.shape)
     band = np.isfinite(d) & (d > opts.inscribed_radius_m)
-    extra[band] = opts.max_cost * np.exp(-opts.cost_scaling_per_m * (d[band] - opts.inscribed_radius_m))
+    extra[band] = opts.max_cost * np.exp(
+        -opts.cost_scaling_per_m * (d[band] - opts.inscribed_radius_m)
+    )
     extra[d <= opts.inscribed_radius_m * (1.0 + 1e-12) + 1e-15] = np.inf
     return extra
 

@@ -74,7 +74,9 @@ class GridMap:
         try:
             arr = np.array(cost, dtype=np.float64, copy=True)
         except (TypeError, ValueError) as exc:
-            raise InvalidMap(f"cost: must be a 2-D array of numbers, got {type(cost).__name__} ({exc})") from None
+            raise InvalidMap(
+                f"cost: must be a 2-D array of numbers, got {type(cost).__name__} ({exc})"
+            ) from None
         if arr.ndim != 2:
             raise InvalidMap(f"cost: must be 2-D (ny, nx), got shape {arr.shape}")
         if arr.size == 0:
@@ -82,7 +84,9 @@ class GridMap:
         nan = np.isnan(arr)
         if nan.any():
             ix, iy = _first_index(nan)
-            raise InvalidMap(f"cost[{iy}, {ix}] (cell ix={ix}, iy={iy}): must be finite > 0 or +inf, got nan")
+            raise InvalidMap(
+                f"cost[{iy}, {ix}] (cell ix={ix}, iy={iy}): must be finite > 0 or +inf, got nan"
+            )
         bad = ~(arr > 0.0)
         if bad.any():
             ix, iy = _first_index(bad)
@@ -98,7 +102,9 @@ class GridMap:
         try:
             ox, oy = (float(v) for v in origin)
         except (TypeError, ValueError):
-            raise InvalidMap(f"origin: must be two numbers (x0, y0) in metres, got {origin!r}") from None
+            raise InvalidMap(
+                f"origin: must be two numbers (x0, y0) in metres, got {origin!r}"
+            ) from None
         if not (math.isfinite(ox) and math.isfinite(oy)):
             raise InvalidMap(f"origin: must be finite, got {origin!r}")
         arr.flags.writeable = False
@@ -198,7 +204,10 @@ class GridMap:
 
     def cells_to_world(self, ix: Any, iy: Any) -> np.ndarray:
         """World coordinates (metres) of cell centres; returns shape ``(..., 2)``."""
-        g = np.stack([np.asarray(ix, dtype=np.float64) + 0.5, np.asarray(iy, dtype=np.float64) + 0.5], axis=-1)
+        g = np.stack(
+            [np.asarray(ix, dtype=np.float64) + 0.5, np.asarray(iy, dtype=np.float64) + 0.5],
+            axis=-1,
+        )
         return self.grid_to_world(g)
 
     def world_to_cells(self, xy: Any) -> np.ndarray:
@@ -216,7 +225,9 @@ class GridMap:
         try:
             fx, fy = float(x), float(y)
         except (TypeError, ValueError):
-            raise OutOfBounds(f"{what}: must be two numbers (x, y) in metres, got ({x!r}, {y!r})") from None
+            raise OutOfBounds(
+                f"{what}: must be two numbers (x, y) in metres, got ({x!r}, {y!r})"
+            ) from None
         if not (math.isfinite(fx) and math.isfinite(fy)):
             raise OutOfBounds(f"{what}: must be finite, got ({x!r}, {y!r})")
         gx, gy = self.world_to_grid((fx, fy))
@@ -242,7 +253,9 @@ class GridMap:
 
     def in_bounds(self, x: Any, y: Any) -> np.ndarray | bool:
         """Whether world points lie on the map (vectorised)."""
-        g = self.world_to_grid(np.stack([np.asarray(x, dtype=float), np.asarray(y, dtype=float)], axis=-1))
+        g = self.world_to_grid(
+            np.stack([np.asarray(x, dtype=float), np.asarray(y, dtype=float)], axis=-1)
+        )
         ok = (g[..., 0] >= 0) & (g[..., 0] <= self.nx) & (g[..., 1] >= 0) & (g[..., 1] <= self.ny)
         return bool(ok) if np.ndim(ok) == 0 else ok
 

@@ -65,19 +65,29 @@ def _check_geometry(path: Any, resolution: Any, origin: Any) -> tuple[float, tup
     try:
         r = float(resolution)
     except (TypeError, ValueError):
-        raise InvalidMap(f"{path}: resolution: must be a number > 0 (metres per cell), got {resolution!r}") from None
+        raise InvalidMap(
+            f"{path}: resolution: must be a number > 0 (metres per cell), got {resolution!r}"
+        ) from None
     if isinstance(resolution, bool) or not (math.isfinite(r) and r > 0.0):
-        raise InvalidMap(f"{path}: resolution: must be a finite number > 0 (metres per cell), got {resolution!r}")
+        raise InvalidMap(
+            f"{path}: resolution: must be a finite number > 0 (metres per cell), got {resolution!r}"
+        )
     try:
         vals = [float(v) for v in origin]
     except (TypeError, ValueError):
-        raise InvalidMap(f"{path}: origin: must be two numbers (x0, y0) in metres, got {origin!r}") from None
+        raise InvalidMap(
+            f"{path}: origin: must be two numbers (x0, y0) in metres, got {origin!r}"
+        ) from None
     if len(vals) != 2 or not all(math.isfinite(v) for v in vals):
-        raise InvalidMap(f"{path}: origin: must be two finite numbers (x0, y0) in metres, got {origin!r}")
+        raise InvalidMap(
+            f"{path}: origin: must be two finite numbers (x0, y0) in metres, got {origin!r}"
+        )
     return r, (vals[0], vals[1])
 
 
-def _grid(path: Any, cost: np.ndarray, resolution: float, origin: Sequence[float], crs: str | None = None) -> GridMap:
+def _grid(
+    path: Any, cost: np.ndarray, resolution: float, origin: Sequence[float], crs: str | None = None
+) -> GridMap:
     """Build a GridMap, prefixing GridMap's own validation message with the file name."""
     try:
         return GridMap(cost, resolution, origin, crs=crs)
@@ -118,7 +128,9 @@ def _movingai_header(path: FsPath, lines: list[str], idx: int, key: str) -> int:
     try:
         value = int(parts[1])
     except ValueError:
-        raise InvalidMap(f"{path}: line {idx + 1}: {key} must be an integer > 0, got {parts[1]!r}") from None
+        raise InvalidMap(
+            f"{path}: line {idx + 1}: {key} must be an integer > 0, got {parts[1]!r}"
+        ) from None
     if value <= 0:
         raise InvalidMap(f"{path}: line {idx + 1}: {key} must be an integer > 0, got {value}")
     return value
@@ -146,7 +158,9 @@ def _load_movingai(
         raise InvalidMap(f"{path}: file holds only blank lines, expected a Moving AI map")
     parts = lines[0].split() if lines else []
     if len(parts) != 2 or parts[0].lower() != "type":
-        raise InvalidMap(f"{path}: line 1: expected 'type octile' (Moving AI header), got {lines[0][:60]!r}")
+        raise InvalidMap(
+            f"{path}: line 1: expected 'type octile' (Moving AI header), got {lines[0][:60]!r}"
+        )
     if parts[1].lower() != "octile":
         raise InvalidMap(f"{path}: line 1: expected map type 'octile', got {parts[1]!r}")
     height = _movingai_header(path, lines, 1, "height")
@@ -166,7 +180,9 @@ def _load_movingai(
         )
     for i, row in enumerate(rows):
         if len(row) != width:
-            raise InvalidMap(f"{path}: line {5 + i}: expected a row of {width} characters (width {width}), got {len(row)}")
+            raise InvalidMap(
+                f"{path}: line {5 + i}: expected a row of {width} characters (width {width}), got {len(row)}"
+            )
     chars = np.frombuffer("".join(rows).encode("ascii"), dtype=np.uint8).reshape(height, width)
     passable = np.zeros(256, dtype=bool)
     for ch in MOVINGAI_PASSABLE:
@@ -213,11 +229,20 @@ def read_movingai_scen(path: str | FsPath) -> list[MovingAIScenario]:
             continue
         fields = line.split("\t") if "\t" in line else line.split()
         if len(fields) != 9:
-            raise InvalidMap(f"{p}: line {lineno}: expected 9 fields (bucket map width height sx sy gx gy length), got {len(fields)}")
+            raise InvalidMap(
+                f"{p}: line {lineno}: expected 9 fields (bucket map width height sx sy gx gy length), got {len(fields)}"
+            )
         try:
             rec = MovingAIScenario(
-                int(fields[0]), fields[1], int(fields[2]), int(fields[3]),
-                int(fields[4]), int(fields[5]), int(fields[6]), int(fields[7]), float(fields[8]),
+                int(fields[0]),
+                fields[1],
+                int(fields[2]),
+                int(fields[3]),
+                int(fields[4]),
+                int(fields[5]),
+                int(fields[6]),
+                int(fields[7]),
+                float(fields[8]),
             )
         except ValueError as exc:
             raise InvalidMap(f"{p}: line {lineno}: bad scenario record ({exc})") from None
@@ -267,7 +292,9 @@ def read_pgm(path: str | FsPath) -> tuple[np.ndarray, int]:
         if not token:
             raise InvalidMap(f"{p}: PGM header truncated: expected {name}, got end of file")
         if not token.isdigit():
-            raise InvalidMap(f"{p}: PGM header: {name} must be a positive integer, got {token[:20]!r}")
+            raise InvalidMap(
+                f"{p}: PGM header: {name} must be a positive integer, got {token[:20]!r}"
+            )
         fields.append(int(token))
     width, height, maxval = fields
     if width <= 0 or height <= 0:
@@ -288,7 +315,9 @@ def read_pgm(path: str | FsPath) -> tuple[np.ndarray, int]:
     else:
         tokens = data[pos:].split()
         if len(tokens) < count:
-            raise InvalidMap(f"{p}: PGM truncated: expected {count} ASCII samples ({width} x {height}), got {len(tokens)}")
+            raise InvalidMap(
+                f"{p}: PGM truncated: expected {count} ASCII samples ({width} x {height}), got {len(tokens)}"
+            )
         try:
             vals = np.array([int(t) for t in tokens[:count]], dtype=np.int64)
         except ValueError:
@@ -328,11 +357,15 @@ def _read_image(path: FsPath) -> tuple[np.ndarray, np.ndarray | None]:
             img.load()
             mode = img.mode
             if mode in ("1", "P", "PA", "CMYK", "YCbCr", "LAB", "HSV", "La", "RGBa", "RGBX"):
-                img = img.convert("RGBA" if mode in ("P", "PA", "La", "RGBa") else "L" if mode == "1" else "RGB")
+                img = img.convert(
+                    "RGBA" if mode in ("P", "PA", "La", "RGBa") else "L" if mode == "1" else "RGB"
+                )
                 mode = img.mode
             arr = np.asarray(img)
     except (UnidentifiedImageError, OSError, ValueError) as exc:
-        raise InvalidMap(f"{path}: cannot read image ({exc}); expected a PGM or PNG map image") from None
+        raise InvalidMap(
+            f"{path}: cannot read image ({exc}); expected a PGM or PNG map image"
+        ) from None
     if mode.startswith("I"):  # 16-bit greyscale ('I;16', or 'I' from a 16-bit PNG)
         if arr.min() < 0 or arr.max() > 65535:
             raise InvalidMap(f"{path}: 32-bit integer image: expected 16-bit samples in [0, 65535]")
@@ -354,7 +387,11 @@ _ROS_DEFAULTS = {"occupied_thresh": 0.65, "free_thresh": 0.196, "negate": 0, "mo
 
 
 def _ros_number(path: FsPath, key: str, value: Any, lo: float, hi: float) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (lo <= float(value) <= hi):
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, float))
+        or not (lo <= float(value) <= hi)
+    ):
         raise InvalidMap(f"{path}: {key}: must be a number in [{lo:g}, {hi:g}], got {value!r}")
     return float(value)
 
@@ -377,12 +414,18 @@ def _load_ros_yaml(
     except yaml.YAMLError as exc:
         where = getattr(exc, "problem_mark", None)
         line = f" at line {where.line + 1}" if where is not None else ""
-        raise InvalidMap(f"{path}: unparsable YAML{line}; expected a ROS map_server map file") from None
+        raise InvalidMap(
+            f"{path}: unparsable YAML{line}; expected a ROS map_server map file"
+        ) from None
     if not isinstance(doc, dict):
-        raise InvalidMap(f"{path}: expected a YAML mapping with keys {', '.join(_ROS_KEYS)}, got {type(doc).__name__}")
+        raise InvalidMap(
+            f"{path}: expected a YAML mapping with keys {', '.join(_ROS_KEYS)}, got {type(doc).__name__}"
+        )
     unknown = sorted(str(k) for k in doc if k not in _ROS_KEYS)
     if unknown:
-        raise InvalidMap(f"{path}: unknown key {unknown[0]!r}; expected one of {', '.join(_ROS_KEYS)}")
+        raise InvalidMap(
+            f"{path}: unknown key {unknown[0]!r}; expected one of {', '.join(_ROS_KEYS)}"
+        )
     for key in ("image", "resolution", "origin"):
         if key not in doc:
             raise InvalidMap(f"{path}: missing required key {key!r} (ROS map_server map file)")
@@ -391,15 +434,26 @@ def _load_ros_yaml(
     if not isinstance(image, str) or not image:
         raise InvalidMap(f"{path}: image: must be a file name, got {image!r}")
     res = cfg["resolution"]
-    if isinstance(res, bool) or not isinstance(res, (int, float)) or not (math.isfinite(res) and res > 0):
-        raise InvalidMap(f"{path}: resolution: must be a number > 0 (metres per pixel), got {res!r}")
+    if (
+        isinstance(res, bool)
+        or not isinstance(res, (int, float))
+        or not (math.isfinite(res) and res > 0)
+    ):
+        raise InvalidMap(
+            f"{path}: resolution: must be a number > 0 (metres per pixel), got {res!r}"
+        )
     org = cfg["origin"]
     if (
         not isinstance(org, (list, tuple))
         or len(org) != 3
-        or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in org)
+        or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            for v in org
+        )
     ):
-        raise InvalidMap(f"{path}: origin: must be [x, y, yaw] (metres, metres, radians), got {org!r}")
+        raise InvalidMap(
+            f"{path}: origin: must be [x, y, yaw] (metres, metres, radians), got {org!r}"
+        )
     if org[2] != 0:
         raise InvalidMap(
             f"{path}: origin[2]: a rotated map (yaw {org[2]!r} rad) is not supported; expected 0"
@@ -407,7 +461,9 @@ def _load_ros_yaml(
     occ_t = _ros_number(path, "occupied_thresh", cfg["occupied_thresh"], 0.0, 1.0)
     free_t = _ros_number(path, "free_thresh", cfg["free_thresh"], 0.0, 1.0)
     if free_t > occ_t:
-        raise InvalidMap(f"{path}: free_thresh: must be <= occupied_thresh ({occ_t:g}), got {free_t:g}")
+        raise InvalidMap(
+            f"{path}: free_thresh: must be <= occupied_thresh ({occ_t:g}), got {free_t:g}"
+        )
     negate = cfg["negate"]
     if negate not in (0, 1) or isinstance(negate, float):
         raise InvalidMap(f"{path}: negate: must be 0 or 1, got {negate!r}")
@@ -418,10 +474,20 @@ def _load_ros_yaml(
     img_path = FsPath(image) if FsPath(image).is_absolute() else path.parent / image
     shade, alpha = _read_image(img_path)
     cost = _ros_cost(
-        shade, alpha, mode=mode, negate=bool(negate), occ_t=occ_t, free_t=free_t,
-        free_cost=free_cost, occupied_cost=occupied_cost, unknown_cost=unknown_cost, max_cost=max_cost,
+        shade,
+        alpha,
+        mode=mode,
+        negate=bool(negate),
+        occ_t=occ_t,
+        free_t=free_t,
+        free_cost=free_cost,
+        occupied_cost=occupied_cost,
+        unknown_cost=unknown_cost,
+        max_cost=max_cost,
     )
-    r, o = _check_geometry(path, res if resolution is None else resolution, org[:2] if origin is None else origin)
+    r, o = _check_geometry(
+        path, res if resolution is None else resolution, org[:2] if origin is None else origin
+    )
     return _grid(path, cost[::-1], r, o)  # image row 0 is the north edge
 
 
@@ -473,17 +539,23 @@ def _load_numpy(path: FsPath, resolution: float | None, origin: Sequence[float] 
     try:
         obj = np.load(path, allow_pickle=False)
     except (ValueError, OSError, EOFError) as exc:
-        raise InvalidMap(f"{path}: cannot read NumPy file ({exc}); expected a 2-D cost array") from None
+        raise InvalidMap(
+            f"{path}: cannot read NumPy file ({exc}); expected a 2-D cost array"
+        ) from None
     crs: str | None = None
     if isinstance(obj, np.lib.npyio.NpzFile):
         with obj:
             keys = set(obj.files)
             allowed = {"cost", "resolution", "origin", "crs"}
             if "cost" not in keys:
-                raise InvalidMap(f"{path}: missing array 'cost'; expected keys cost[, resolution, origin, crs]")
+                raise InvalidMap(
+                    f"{path}: missing array 'cost'; expected keys cost[, resolution, origin, crs]"
+                )
             extra = sorted(keys - allowed)
             if extra:
-                raise InvalidMap(f"{path}: unknown array {extra[0]!r}; expected keys cost[, resolution, origin, crs]")
+                raise InvalidMap(
+                    f"{path}: unknown array {extra[0]!r}; expected keys cost[, resolution, origin, crs]"
+                )
             cost = obj["cost"]
             file_res: Any = obj["resolution"].item() if "resolution" in keys else 1.0
             file_org: Any = obj["origin"].tolist() if "origin" in keys else (0.0, 0.0)
@@ -493,7 +565,9 @@ def _load_numpy(path: FsPath, resolution: float | None, origin: Sequence[float] 
         cost, file_res, file_org = obj, 1.0, (0.0, 0.0)
     if cost.dtype.kind not in "biuf":
         raise InvalidMap(f"{path}: cost: expected a numeric 2-D array, got dtype {cost.dtype}")
-    r, o = _check_geometry(path, file_res if resolution is None else resolution, file_org if origin is None else origin)
+    r, o = _check_geometry(
+        path, file_res if resolution is None else resolution, file_org if origin is None else origin
+    )
     return _grid(path, cost, r, o, crs)
 
 
@@ -509,7 +583,9 @@ def _rasterio(path: FsPath) -> Any:
     return rasterio
 
 
-def _load_geotiff(path: FsPath, resolution: float | None, origin: Sequence[float] | None, occupied_cost: float) -> GridMap:
+def _load_geotiff(
+    path: FsPath, resolution: float | None, origin: Sequence[float] | None, occupied_cost: float
+) -> GridMap:
     _read_bytes(path)
     rasterio = _rasterio(path)
     import warnings
@@ -531,9 +607,13 @@ def _load_geotiff(path: FsPath, resolution: float | None, origin: Sequence[float
     if georef:
         a, b, c, d, e, f = tr.a, tr.b, tr.c, tr.d, tr.e, tr.f
         if b != 0 or d != 0:
-            raise InvalidMap(f"{path}: geotransform: a rotated or sheared raster is not supported, got {tuple(tr)[:6]}")
+            raise InvalidMap(
+                f"{path}: geotransform: a rotated or sheared raster is not supported, got {tuple(tr)[:6]}"
+            )
         if a <= 0:
-            raise InvalidMap(f"{path}: geotransform: pixel width must be > 0 (west to east), got {a!r}")
+            raise InvalidMap(
+                f"{path}: geotransform: pixel width must be > 0 (west to east), got {a!r}"
+            )
         if not math.isclose(abs(e), a, rel_tol=1e-9):
             raise InvalidMap(f"{path}: geotransform: pixels must be square, got {a!r} x {abs(e)!r}")
         if e < 0:  # north-up: row 0 is the north edge; the south-west corner is f + e * ny
@@ -546,7 +626,9 @@ def _load_geotiff(path: FsPath, resolution: float | None, origin: Sequence[float
     crs_s = None
     if crs is not None:
         crs_s = crs.to_string() or crs.to_wkt()
-    r, o = _check_geometry(path, file_res if resolution is None else resolution, file_org if origin is None else origin)
+    r, o = _check_geometry(
+        path, file_res if resolution is None else resolution, file_org if origin is None else origin
+    )
     return _grid(path, cost, r, o, crs_s)
 
 
@@ -559,13 +641,20 @@ def _cost_arg(name: str, value: Any, *, allow_inf: bool) -> float:
     from ..config import check_positive
     from ..errors import InvalidParameter
 
-    if allow_inf and isinstance(value, (int, float)) and not isinstance(value, bool) and value == math.inf:
+    if (
+        allow_inf
+        and isinstance(value, (int, float))
+        and not isinstance(value, bool)
+        and value == math.inf
+    ):
         return math.inf
     try:
         return check_positive(name, value)
     except InvalidParameter:
         extra = " or inf (lethal)" if allow_inf else ""
-        raise InvalidParameter(f"{name}: must be a finite number > 0{extra}, got {value!r}") from None
+        raise InvalidParameter(
+            f"{name}: must be a finite number > 0{extra}, got {value!r}"
+        ) from None
 
 
 def load_map(
@@ -639,11 +728,19 @@ def load_map(
 
         raise InvalidParameter(f"max_cost: must be >= free_cost ({fc:g}), got {max_cost!r}")
     if ext == ".map":
-        r, o = _check_geometry(p, 1.0 if resolution is None else resolution, (0.0, 0.0) if origin is None else origin)
+        r, o = _check_geometry(
+            p, 1.0 if resolution is None else resolution, (0.0, 0.0) if origin is None else origin
+        )
         return _load_movingai(p, free_cost=fc, occupied_cost=oc, resolution=r, origin=o)
     if ext in (".yaml", ".yml"):
         return _load_ros_yaml(
-            p, free_cost=fc, occupied_cost=oc, unknown_cost=uc, max_cost=mc, resolution=resolution, origin=origin
+            p,
+            free_cost=fc,
+            occupied_cost=oc,
+            unknown_cost=uc,
+            max_cost=mc,
+            resolution=resolution,
+            origin=origin,
         )
     if ext in (".npy", ".npz"):
         return _load_numpy(p, resolution, origin)
@@ -696,18 +793,28 @@ def save_map(
     if ext == ".npz":
         extra = {"crs": np.array(grid.crs)} if grid.crs else {}
         with open(p, "wb") as fh:
-            np.savez(fh, cost=grid.cost, resolution=np.array(grid.resolution), origin=np.array(grid.origin), **extra)
+            np.savez(
+                fh,
+                cost=grid.cost,
+                resolution=np.array(grid.resolution),
+                origin=np.array(grid.origin),
+                **extra,
+            )
     elif ext == ".npy":
         with open(p, "wb") as fh:
             np.save(fh, grid.cost)
     elif ext == ".map":
         _save_movingai(grid, p)
     elif ext in (".yaml", ".yml"):
-        _save_ros(grid, p, mode=mode, occupied_thresh=occupied_thresh, free_thresh=free_thresh, bits=bits)
+        _save_ros(
+            grid, p, mode=mode, occupied_thresh=occupied_thresh, free_thresh=free_thresh, bits=bits
+        )
     elif ext in (".tif", ".tiff"):
         _save_geotiff(grid, p)
     else:
-        raise InvalidMap(f"{p}: unknown map file extension {p.suffix!r}; expected one of {_EXTENSIONS}")
+        raise InvalidMap(
+            f"{p}: unknown map file extension {p.suffix!r}; expected one of {_EXTENSIONS}"
+        )
 
 
 def _save_movingai(grid: GridMap, path: FsPath) -> None:
@@ -719,10 +826,16 @@ def _save_movingai(grid: GridMap, path: FsPath) -> None:
         )
     rows = np.where(grid.lethal[::-1], ord("@"), ord(".")).astype(np.uint8)
     body = "\n".join(r.tobytes().decode("ascii") for r in rows)
-    path.write_text(f"type octile\nheight {grid.ny}\nwidth {grid.nx}\nmap\n{body}\n", encoding="ascii", newline="\n")
+    path.write_text(
+        f"type octile\nheight {grid.ny}\nwidth {grid.nx}\nmap\n{body}\n",
+        encoding="ascii",
+        newline="\n",
+    )
 
 
-def _save_ros(grid: GridMap, path: FsPath, *, mode: str, occupied_thresh: float, free_thresh: float, bits: int) -> None:
+def _save_ros(
+    grid: GridMap, path: FsPath, *, mode: str, occupied_thresh: float, free_thresh: float, bits: int
+) -> None:
     from ..config import check_range
     from ..errors import InvalidParameter
 
@@ -731,7 +844,9 @@ def _save_ros(grid: GridMap, path: FsPath, *, mode: str, occupied_thresh: float,
     occ_t = check_range("occupied_thresh", occupied_thresh, 0.0, 1.0)
     free_t = check_range("free_thresh", free_thresh, 0.0, 1.0)
     if not free_t < occ_t:
-        raise InvalidParameter(f"free_thresh: must be < occupied_thresh ({occ_t:g}), got {free_thresh!r}")
+        raise InvalidParameter(
+            f"free_thresh: must be < occupied_thresh ({occ_t:g}), got {free_thresh!r}"
+        )
     if bits not in (8, 16):
         raise InvalidParameter(f"bits: must be 8 or 16, got {bits!r}")
     top = 255 if bits == 8 else 65535
@@ -778,7 +893,9 @@ def _save_geotiff(grid: GridMap, path: FsPath) -> None:
 
     x0, y0 = grid.origin
     r = grid.resolution
-    transform = Affine(r, 0.0, x0, 0.0, -r, y0 + grid.ny * r)  # north-up, from the north-west corner
+    transform = Affine(
+        r, 0.0, x0, 0.0, -r, y0 + grid.ny * r
+    )  # north-up, from the north-west corner
     profile = {
         "driver": "GTiff",
         "height": grid.ny,

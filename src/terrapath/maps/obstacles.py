@@ -171,7 +171,9 @@ class Obstacle(ABC):
         """
         xmin, xmax, ymin, ymax = self.bounds_m()
         (gx0, gy0), (gx1, gy1) = grid.world_to_grid([(xmin, ymin), (xmax, ymax)])
-        return _index_range(gx0 - 1 - pad, gx1 + 1 + pad), _index_range(gy0 - 1 - pad, gy1 + 1 + pad)
+        return _index_range(gx0 - 1 - pad, gx1 + 1 + pad), _index_range(
+            gy0 - 1 - pad, gy1 + 1 + pad
+        )
 
     def rasterize(self, grid: GridMap) -> np.ndarray:
         """Boolean mask, shape ``(ny, nx)``, of the cells the shape makes lethal on ``grid``."""
@@ -306,7 +308,9 @@ class LineObstacle(Obstacle):
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "center", _check_point("line.center", self.center))
-        object.__setattr__(self, "half_length", check_positive("line.half_length", self.half_length))
+        object.__setattr__(
+            self, "half_length", check_positive("line.half_length", self.half_length)
+        )
         if self.orientation not in ("horizontal", "vertical"):
             raise InvalidParameter(
                 f"line.orientation: must be 'horizontal' or 'vertical', got {self.orientation!r}"
@@ -355,7 +359,9 @@ class PolygonObstacle(Obstacle):
         try:
             pts = tuple(_check_point(f"polygon.points[{i}]", p) for i, p in enumerate(self.points))
         except TypeError:
-            raise InvalidParameter(f"polygon.points: must be a list of (x, y) pairs, got {self.points!r}") from None
+            raise InvalidParameter(
+                f"polygon.points: must be a list of (x, y) pairs, got {self.points!r}"
+            ) from None
         if len(pts) < 3:
             raise InvalidParameter(f"polygon.points: must have at least 3 vertices, got {len(pts)}")
         xy = np.array(pts, dtype=np.float64)
@@ -455,8 +461,12 @@ class FieldOptions:
         elif self.extent is not None:
             object.__setattr__(self, "extent", check_range("field.extent", self.extent, 0.0))
         if self.profile not in ("linear", "exponential"):
-            raise InvalidParameter(f"field.profile: must be 'linear' or 'exponential', got {self.profile!r}")
-        object.__setattr__(self, "decay_per_m", check_positive("field.decay_per_m", self.decay_per_m))
+            raise InvalidParameter(
+                f"field.profile: must be 'linear' or 'exponential', got {self.profile!r}"
+            )
+        object.__setattr__(
+            self, "decay_per_m", check_positive("field.decay_per_m", self.decay_per_m)
+        )
 
 
 def _check_obstacles(obstacles: Iterable[Any]) -> list[Obstacle]:
@@ -497,7 +507,9 @@ def _field_window(
     return (rows, cols), extra
 
 
-def obstacle_field(grid: GridMap, obstacle: Obstacle, field: FieldOptions = FieldOptions()) -> np.ndarray:
+def obstacle_field(
+    grid: GridMap, obstacle: Obstacle, field: FieldOptions = FieldOptions()
+) -> np.ndarray:
     """Extra cost per metre, shape ``(ny, nx)``, that one obstacle adds around itself.
 
     The obstacle's own cells hold ``max_cost`` (they are lethal anyway).

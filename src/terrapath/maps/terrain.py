@@ -35,7 +35,9 @@ __all__ = [
 ]
 
 #: The report's example traversal costs per surface class (section 3.1.2): a data table.
-REPORT_TERRAIN_COSTS: Mapping[str, float] = MappingProxyType({"tarmac": 5.0, "grass": 10.0, "gravel": 15.0})
+REPORT_TERRAIN_COSTS: Mapping[str, float] = MappingProxyType(
+    {"tarmac": 5.0, "grass": 10.0, "gravel": 15.0}
+)
 
 
 def _check_shape(shape: Any) -> tuple[int, int]:
@@ -48,7 +50,11 @@ def _check_shape(shape: Any) -> tuple[int, int]:
 
 def _check_cost(name: str, value: Any) -> float:
     """A cell cost: finite > 0 or ``+inf`` (lethal)."""
-    if isinstance(value, (int, float, np.number)) and not isinstance(value, bool) and value == np.inf:
+    if (
+        isinstance(value, (int, float, np.number))
+        and not isinstance(value, bool)
+        and value == np.inf
+    ):
         return float(value)
     return check_positive(name, value)
 
@@ -136,7 +142,9 @@ def terrain_from_array(array: Any) -> np.ndarray:
     return np.array(GridMap(array).cost, dtype=np.float64, copy=True)
 
 
-def terrain_from_classes(class_array: Any, cost_table: Mapping[Any, float] = REPORT_TERRAIN_COSTS) -> np.ndarray:
+def terrain_from_classes(
+    class_array: Any, cost_table: Mapping[Any, float] = REPORT_TERRAIN_COSTS
+) -> np.ndarray:
     """Cost array from a map of terrain classes and a cost per class.
 
     Parameters
@@ -156,9 +164,13 @@ def terrain_from_classes(class_array: Any, cost_table: Mapping[Any, float] = REP
     """
     classes = np.asarray(class_array)
     if classes.ndim != 2 or classes.size == 0:
-        raise InvalidMap(f"class_array: must be a non-empty 2-D array (ny, nx), got shape {classes.shape}")
+        raise InvalidMap(
+            f"class_array: must be a non-empty 2-D array (ny, nx), got shape {classes.shape}"
+        )
     if not isinstance(cost_table, Mapping) or not cost_table:
-        raise InvalidParameter(f"cost_table: must be a non-empty mapping class -> cost, got {cost_table!r}")
+        raise InvalidParameter(
+            f"cost_table: must be a non-empty mapping class -> cost, got {cost_table!r}"
+        )
     # Normalise keys so that numpy scalars and Python ints (or str) look each other up.
     table = {_class_key(k): _check_cost(f"cost_table[{k!r}]", v) for k, v in cost_table.items()}
     values, inverse = np.unique(classes, return_inverse=True)
@@ -186,6 +198,8 @@ def _class_key(value: Any) -> Any:
     return int(f)
 
 
-def terrain_grid(cost: Any, resolution: float = 1.0, origin: Sequence[float] = (0.0, 0.0)) -> GridMap:
+def terrain_grid(
+    cost: Any, resolution: float = 1.0, origin: Sequence[float] = (0.0, 0.0)
+) -> GridMap:
     """Wrap a terrain cost array in a :class:`GridMap` (validated)."""
     return GridMap(cost, resolution=resolution, origin=origin)

@@ -109,9 +109,15 @@ def body_overlaps_lethal(grid: GridMap, vehicle: Vehicle, pose: Sequence[float])
     for axis in (corners[1] - corners[0], corners[3] - corners[0]):
         proj_body = corners @ axis
         cell_corners = np.stack(
-            [ix * axis[0] + iy * axis[1] + ox * axis[0] + oy * axis[1] for ox, oy in ((0, 0), (1, 0), (0, 1), (1, 1))]
+            [
+                ix * axis[0] + iy * axis[1] + ox * axis[0] + oy * axis[1]
+                for ox, oy in ((0, 0), (1, 0), (0, 1), (1, 1))
+            ]
         )
-        hit &= ~((cell_corners.max(axis=0) < proj_body.min()) | (cell_corners.min(axis=0) > proj_body.max()))
+        hit &= ~(
+            (cell_corners.max(axis=0) < proj_body.min())
+            | (cell_corners.min(axis=0) > proj_body.max())
+        )
     if not hit.any():
         return False
     ix, iy = ix[hit], iy[hit]
@@ -170,7 +176,15 @@ class OrientedFootprints:
         gx, gy = grid.world_to_grid((x, y))
         return bool(
             _fp.footprint_collides(
-                grid.lethal, float(gx), float(gy), yaw, self.n_headings, self.n_sub, self.start, self.dx, self.dy
+                grid.lethal,
+                float(gx),
+                float(gy),
+                yaw,
+                self.n_headings,
+                self.n_sub,
+                self.start,
+                self.dx,
+                self.dy,
             )
         )
 
@@ -390,6 +404,16 @@ def arc_primitives(
         direction=direction,
         samples=samples,
     )
-    for a in (out.dx, out.dy, dyaw, dbin, out.length_cells, steer_rad, steer_index, direction, samples):
+    for a in (
+        out.dx,
+        out.dy,
+        dyaw,
+        dbin,
+        out.length_cells,
+        steer_rad,
+        steer_index,
+        direction,
+        samples,
+    ):
         a.flags.writeable = False
     return out

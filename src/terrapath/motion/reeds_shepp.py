@@ -94,7 +94,9 @@ class ReedsSheppPath:
         return curves.sample_segments(*self.start, kinds, lengths, self.radius_m, step)
 
 
-def reeds_shepp_path(start: Sequence[float], goal: Sequence[float], radius: float) -> ReedsSheppPath:
+def reeds_shepp_path(
+    start: Sequence[float], goal: Sequence[float], radius: float
+) -> ReedsSheppPath:
     """The shortest Reeds-Shepp path from ``start`` to ``goal``.
 
     Parameters

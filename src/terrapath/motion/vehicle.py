@@ -51,7 +51,9 @@ class Vehicle:
             object.__setattr__(self, name, check_positive(f"vehicle.{name}", getattr(self, name)))
         steer = check_range("vehicle.max_steer_deg", self.max_steer_deg, 0.0, 90.0)
         if steer <= 0.0 or steer >= 90.0:
-            raise InvalidParameter(f"vehicle.max_steer_deg: must be in (0, 90), got {self.max_steer_deg!r}")
+            raise InvalidParameter(
+                f"vehicle.max_steer_deg: must be in (0, 90), got {self.max_steer_deg!r}"
+            )
         object.__setattr__(self, "max_steer_deg", steer)
         if self.wheelbase_m > self.length_m:
             raise InvalidParameter(

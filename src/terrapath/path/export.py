@@ -58,7 +58,9 @@ def _atomic_write(target: FsPath, text: str) -> None:
         raise
 
 
-def save_path(path: Path, filename: str | os.PathLike[str], *, result: Any = None, crs: str | None = None) -> FsPath:
+def save_path(
+    path: Path, filename: str | os.PathLike[str], *, result: Any = None, crs: str | None = None
+) -> FsPath:
     """Write ``path`` to ``filename``; the format follows the extension (see module docstring).
 
     Parameters
@@ -79,7 +81,9 @@ def save_path(path: Path, filename: str | os.PathLike[str], *, result: Any = Non
     target = FsPath(filename)
     ext = target.suffix.lower()
     if ext not in PATH_FORMATS:
-        raise InvalidParameter(f"--out: unsupported path format {target.suffix!r} for {str(target)!r}; expected one of {', '.join(PATH_FORMATS)}")
+        raise InvalidParameter(
+            f"--out: unsupported path format {target.suffix!r} for {str(target)!r}; expected one of {', '.join(PATH_FORMATS)}"
+        )
     xy = path.xy.tolist()
     if ext == ".csv":
         buf = io.StringIO()
@@ -94,7 +98,11 @@ def save_path(path: Path, filename: str | os.PathLike[str], *, result: Any = Non
                 {
                     "type": "Feature",
                     "geometry": {"type": "LineString", "coordinates": xy},
-                    "properties": {**_summary(result), "yaw_rad": path.yaw.tolist(), "direction": path.direction.tolist()},
+                    "properties": {
+                        **_summary(result),
+                        "yaw_rad": path.yaw.tolist(),
+                        "direction": path.direction.tolist(),
+                    },
                 }
             ],
         }
@@ -102,6 +110,13 @@ def save_path(path: Path, filename: str | os.PathLike[str], *, result: Any = Non
             doc["crs"] = {"type": "name", "properties": {"name": crs}}
         text = json.dumps(doc)
     else:
-        text = json.dumps({**_summary(result), "xy": xy, "yaw": path.yaw.tolist(), "direction": path.direction.tolist()})
+        text = json.dumps(
+            {
+                **_summary(result),
+                "xy": xy,
+                "yaw": path.yaw.tolist(),
+                "direction": path.direction.tolist(),
+            }
+        )
     _atomic_write(target, text)
     return target

@@ -44,7 +44,9 @@ def _as_xy(path: Any, what: str = "path") -> np.ndarray:
     try:
         xy = np.asarray(path, dtype=np.float64)
     except (TypeError, ValueError):
-        raise InvalidParameter(f"{what}: must be a Path or an (N, 2) array of metres, got {type(path).__name__}") from None
+        raise InvalidParameter(
+            f"{what}: must be a Path or an (N, 2) array of metres, got {type(path).__name__}"
+        ) from None
     if xy.ndim == 1 and xy.shape[0] == 2:
         xy = xy.reshape(1, 2)
     if xy.ndim != 2 or xy.shape[1] != 2 or xy.shape[0] < 1:
@@ -118,7 +120,9 @@ def line_of_sight(grid: GridMap, a_xy: Any, b_xy: Any) -> bool:
     a = _as_xy(a_xy, "a_xy").reshape(-1)
     b = _as_xy(b_xy, "b_xy").reshape(-1)
     if a.shape != (2,) or b.shape != (2,):
-        raise InvalidParameter(f"a_xy, b_xy: must be single points (x, y), got {a.shape} and {b.shape}")
+        raise InvalidParameter(
+            f"a_xy, b_xy: must be single points (x, y), got {a.shape} and {b.shape}"
+        )
     ga, gb = _to_cells(grid, a), _to_cells(grid, b)
     return not segment_blocked(grid.cost, float(ga[0]), float(ga[1]), float(gb[0]), float(gb[1]))
 

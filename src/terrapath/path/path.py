@@ -62,7 +62,9 @@ class Path:
         object.__setattr__(self, "direction", direction)
 
     @classmethod
-    def from_xy(cls, xy: Any, *, start_yaw: float | None = None, end_yaw: float | None = None) -> Path:
+    def from_xy(
+        cls, xy: Any, *, start_yaw: float | None = None, end_yaw: float | None = None
+    ) -> Path:
         """A forward path through ``xy`` with each waypoint's yaw along its outgoing segment.
 
         The last waypoint keeps the incoming segment's heading unless ``end_yaw`` is given; a
@@ -75,7 +77,7 @@ class Path:
             d = np.diff(p, axis=0)
             seg = np.arctan2(d[:, 1], d[:, 0])
             # Repeated points carry the previous heading.
-            zero = (d ** 2).sum(axis=1) == 0.0
+            zero = (d**2).sum(axis=1) == 0.0
             for i in np.flatnonzero(zero):
                 seg[i] = seg[i - 1] if i > 0 else (start_yaw or 0.0)
             yaw[:-1] = seg

@@ -151,7 +151,9 @@ def is_scenario(name_or_path: str | os.PathLike[str]) -> bool:
     import yaml
 
     try:
-        data = yaml.load(path.read_text(encoding="utf-8"), Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+        data = yaml.load(
+            path.read_text(encoding="utf-8"), Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+        )
     except (OSError, UnicodeDecodeError, yaml.YAMLError):
         return True  # load_scenario reports the problem
     return not (isinstance(data, Mapping) and "image" in data)
@@ -228,7 +230,11 @@ def load_scenario(name_or_path: str | os.PathLike[str]) -> Scenario:
     import yaml
 
     if isinstance(name_or_path, str) and name_or_path in BUILTIN_SCENARIOS:
-        text = resources.files(__package__).joinpath(f"{name_or_path}.yaml").read_text(encoding="utf-8")
+        text = (
+            resources.files(__package__)
+            .joinpath(f"{name_or_path}.yaml")
+            .read_text(encoding="utf-8")
+        )
         source, name, base_dir = name_or_path, name_or_path, None
     else:
         try:
@@ -287,7 +293,9 @@ def _resolve(base_dir: FsPath | None, file: str, what: str, source: str) -> FsPa
     path = FsPath(file)
     if not path.is_absolute():
         if base_dir is None:
-            raise ScenarioError(f"{source}: {what}: relative file {file!r} needs a scenario file location")
+            raise ScenarioError(
+                f"{source}: {what}: relative file {file!r} needs a scenario file location"
+            )
         path = base_dir / path
     if not path.is_file():
         raise ScenarioError(f"{source}: {what}: no such file {str(path)!r}")
@@ -310,18 +318,24 @@ def _load_class_array(path: FsPath, source: str) -> np.ndarray:
     try:
         if path.suffix == ".npy":
             return np.load(path, allow_pickle=False)
-        rows = [ln.replace(",", " ").split() for ln in path.read_text(encoding="utf-8").splitlines()]
+        rows = [
+            ln.replace(",", " ").split() for ln in path.read_text(encoding="utf-8").splitlines()
+        ]
         rows = [r for r in rows if r and not r[0].startswith("#")]
         arr = np.array(rows, dtype=str)
     except (OSError, ValueError) as exc:
-        raise ScenarioError(f"{source}: map.terrain.classes.file: cannot read {str(path)!r} ({exc})") from None
+        raise ScenarioError(
+            f"{source}: map.terrain.classes.file: cannot read {str(path)!r} ({exc})"
+        ) from None
     try:
         return arr.astype(np.int64)
     except ValueError:
         return arr
 
 
-def _terrain(m: MapModel, base_dir: FsPath | None, source: str) -> tuple[np.ndarray, float, tuple[float, float]]:
+def _terrain(
+    m: MapModel, base_dir: FsPath | None, source: str
+) -> tuple[np.ndarray, float, tuple[float, float]]:
     """Terrain cost array, resolution and origin from the ``map`` section."""
     res = m.resolution_m
     origin = (0.0, 0.0) if m.origin_m is None else (m.origin_m[0], m.origin_m[1])
@@ -339,14 +353,24 @@ def _terrain(m: MapModel, base_dir: FsPath | None, source: str) -> tuple[np.ndar
     elif t.classes is not None:
         c = t.classes
         if c.file is not None:
-            classes = _load_class_array(_resolve(base_dir, c.file, "map.terrain.classes.file", source), source)
+            classes = _load_class_array(
+                _resolve(base_dir, c.file, "map.terrain.classes.file", source), source
+            )
         else:
             rows = c.array or []
             if len({len(r) for r in rows}) != 1:
-                raise ScenarioError(f"{source}: map.terrain.classes.array: rows must all have the same length")
-            classes = np.array(rows, dtype=object if any(isinstance(v, str) for r in rows for v in r) else np.int64)
+                raise ScenarioError(
+                    f"{source}: map.terrain.classes.array: rows must all have the same length"
+                )
+            classes = np.array(
+                rows, dtype=object if any(isinstance(v, str) for r in rows for v in r) else np.int64
+            )
         try:
-            cost = terrain_from_classes(classes, c.table) if c.table is not None else terrain_from_classes(classes)
+            cost = (
+                terrain_from_classes(classes, c.table)
+                if c.table is not None
+                else terrain_from_classes(classes)
+            )
         except TerrapathError as exc:
             raise ScenarioError(f"{source}: map.terrain.classes: {exc}") from None
     else:
@@ -361,7 +385,13 @@ def _terrain(m: MapModel, base_dir: FsPath | None, source: str) -> tuple[np.ndar
             r = t.random
             assert r is not None
             cost = random_terrain(
-                shape, r.low, r.high, r.seed, smooth_m=r.smooth_m, resolution_m=res, integer=r.integer
+                shape,
+                r.low,
+                r.high,
+                r.seed,
+                smooth_m=r.smooth_m,
+                resolution_m=res,
+                integer=r.integer,
             )
         return cost, res, origin
     if m.size_m is not None:
@@ -407,7 +437,9 @@ def obstacle_from_mapping(entry: Mapping[str, Any], where: str = "obstacle") -> 
     return _obstacle(model, where)
 
 
-def _obstacles(section: Any, key: str, base_dir: FsPath | None, source: str) -> tuple[Obstacle, ...]:
+def _obstacles(
+    section: Any, key: str, base_dir: FsPath | None, source: str
+) -> tuple[Obstacle, ...]:
     from .schema import ObstacleCsvModel
 
     if isinstance(section, ObstacleCsvModel):
@@ -421,8 +453,14 @@ def _obstacles(section: Any, key: str, base_dir: FsPath | None, source: str) -> 
     return tuple(out)
 
 
-def _check_pose(grid: GridMap, lethal: np.ndarray, obstacles: tuple[Obstacle, ...], xy: Any, what: str,
-                source: str) -> tuple[float, float]:
+def _check_pose(
+    grid: GridMap,
+    lethal: np.ndarray,
+    obstacles: tuple[Obstacle, ...],
+    xy: Any,
+    what: str,
+    source: str,
+) -> tuple[float, float]:
     x, y = float(xy[0]), float(xy[1])
     try:
         ix, iy = grid.world_to_cell(x, y, what=what)
@@ -431,7 +469,9 @@ def _check_pose(grid: GridMap, lethal: np.ndarray, obstacles: tuple[Obstacle, ..
     if lethal[iy, ix]:
         hits = [i for i, ob in enumerate(obstacles) if ob.rasterize(grid)[iy, ix]]
         by = f" (obstacles[{hits[0]}], {obstacles[hits[0]].shape})" if hits else " (the terrain)"
-        raise ScenarioError(f"{source}: {what}: ({x:g}, {y:g}) m lies in lethal cell (ix={ix}, iy={iy}){by}")
+        raise ScenarioError(
+            f"{source}: {what}: ({x:g}, {y:g}) m lies in lethal cell (ix={ix}, iy={iy}){by}"
+        )
     return x, y
 
 
@@ -441,7 +481,9 @@ def _build(spec: ScenarioModel, *, name: str, source: str, base_dir: FsPath | No
     obstacles = _obstacles(spec.obstacles, "obstacles", base_dir, source)
     hidden = _obstacles(spec.hidden_obstacles, "hidden_obstacles", base_dir, source)
     f = spec.field
-    field_opts = FieldOptions(max_cost=f.max_cost, extent=f.extent, profile=f.profile, decay_per_m=f.decay_per_m)
+    field_opts = FieldOptions(
+        max_cost=f.max_cost, extent=f.extent, profile=f.profile, decay_per_m=f.decay_per_m
+    )
     lethal, extra = obstacle_layers(base, obstacles, field_opts)
     cost = base.cost + extra
     cost[lethal] = np.inf
@@ -508,15 +550,21 @@ def load_obstacle_csv(path: str | os.PathLike[str]) -> list[Obstacle]:
             if not seen_data and not out:
                 seen_data = True  # a header line
                 continue
-            raise ScenarioError(f"{where}: expected numbers x, y, size, ratio, shape; got {text!r}") from None
+            raise ScenarioError(
+                f"{where}: expected numbers x, y, size, ratio, shape; got {text!r}"
+            ) from None
         seen_data = True
         if len(values) != 5:
-            raise ScenarioError(f"{where}: expected 5 columns x, y, size, ratio, shape; got {len(values)}")
+            raise ScenarioError(
+                f"{where}: expected 5 columns x, y, size, ratio, shape; got {len(values)}"
+            )
         x, y, size, ratio, code = values
         if not all(math.isfinite(v) for v in values):
             raise ScenarioError(f"{where}: values must be finite, got {text!r}")
         if code not in REPORT_SHAPE_CODES:
-            raise ScenarioError(f"{where}: shape: must be 0 (point), 1 (rectangle), 2 (circle) or 3 (line), got {code:g}")
+            raise ScenarioError(
+                f"{where}: shape: must be 0 (point), 1 (rectangle), 2 (circle) or 3 (line), got {code:g}"
+            )
         try:
             kind = REPORT_SHAPE_CODES[int(code)]
             if kind == "point":

@@ -169,6 +169,7 @@ SHAPE_NAMES = ("circle", "ellipse", "rectangle", "line", "point", "polygon")
 
 ObstacleModel = Annotated[Union[_SHAPE_MODELS], Field(discriminator="shape")]  # type: ignore[valid-type]  # noqa: UP007
 
+
 class _MovingMixin(_Model):
     """Motion of a ``moving_obstacles`` entry: ``velocity_mps`` or ``waypoints`` + ``speed_mps``."""
 
@@ -231,7 +232,9 @@ class FieldModel(_Model):
 def _fraction(what: str, value: Any) -> float:
     ok = isinstance(value, (int, float)) and not isinstance(value, bool)
     if not ok or not math.isfinite(value) or value < 0:
-        raise ValueError(f"{what}must be a number >= 0 (or a mapping shape -> number), got {value!r}")
+        raise ValueError(
+            f"{what}must be a number >= 0 (or a mapping shape -> number), got {value!r}"
+        )
     return float(value)
 
 
@@ -247,7 +250,9 @@ class _PoseModel(_Model):
     def _one_heading(self) -> _PoseModel:
         forms = _given(self, ("heading_deg", "heading", "bearing_deg"))
         if len(forms) > 1:
-            raise ValueError(f"give at most one of heading_deg, heading, bearing_deg; got {', '.join(forms)}")
+            raise ValueError(
+                f"give at most one of heading_deg, heading, bearing_deg; got {', '.join(forms)}"
+            )
         return self
 
     def yaw(self) -> float | None:
@@ -358,7 +363,11 @@ def _step(tp: Any, part: Any) -> Any:
         for member in typing.get_args(tp):
             tags = [m.tag for m in getattr(member, "__metadata__", ()) if isinstance(m, Tag)]
             base = _strip(member)
-            if isinstance(base, type) and issubclass(base, BaseModel) and "shape" in base.model_fields:
+            if (
+                isinstance(base, type)
+                and issubclass(base, BaseModel)
+                and "shape" in base.model_fields
+            ):
                 tags += list(typing.get_args(base.model_fields["shape"].annotation))
             if part in tags:
                 return member
@@ -380,8 +389,10 @@ def _clean_loc(loc: tuple[Any, ...]) -> list[Any]:
     out: list[Any] = []
     for i, part in enumerate(loc):
         prev = loc[i - 1] if i else None
-        if isinstance(part, str) and part in _TAGS and (
-            (isinstance(prev, str) and prev.endswith("obstacles")) or isinstance(prev, int)
+        if (
+            isinstance(part, str)
+            and part in _TAGS
+            and ((isinstance(prev, str) and prev.endswith("obstacles")) or isinstance(prev, int))
         ):
             # A tag right after a list index or an obstacles key; a real key named like a tag
             # only exists as ``csv`` inside the csv form, which follows the tag ``csv``.
@@ -415,7 +426,12 @@ def _message(err: Mapping[str, Any]) -> tuple[list[Any], str]:
         if kind == "union_tag_not_found":
             return [*loc, "shape"], f"required key is missing; expected one of {shapes}"
         return [*loc, "shape"], f"unknown shape {ctx.get('tag')!r}; expected one of {shapes}"
-    bounds = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<", "less_than_equal": "<="}
+    bounds = {
+        "greater_than": ">",
+        "greater_than_equal": ">=",
+        "less_than": "<",
+        "less_than_equal": "<=",
+    }
     if kind in bounds:
         bound = next(iter(v for k, v in ctx.items() if k in ("gt", "ge", "lt", "le")), "")
         return loc, f"must be {bounds[kind]} {bound:g}, got {got!r}"
@@ -436,9 +452,15 @@ def _message(err: Mapping[str, Any]) -> tuple[list[Any], str]:
     if kind in simple:
         return loc, f"{simple[kind]}, got {got!r}"
     if kind == "too_short":
-        return loc, f"must have at least {ctx.get('min_length')} items, got {ctx.get('actual_length')}"
+        return (
+            loc,
+            f"must have at least {ctx.get('min_length')} items, got {ctx.get('actual_length')}",
+        )
     if kind == "too_long":
-        return loc, f"must have at most {ctx.get('max_length')} items, got {ctx.get('actual_length')}"
+        return (
+            loc,
+            f"must have at most {ctx.get('max_length')} items, got {ctx.get('actual_length')}",
+        )
     if kind == "literal_error":
         return loc, f"must be one of {ctx.get('expected')}, got {got!r}"
     if kind == "value_error":
@@ -466,7 +488,9 @@ def validate_scenario(data: Any, source: str = "<scenario>") -> ScenarioModel:
         ``"<source>: <yaml.path>: <what is wrong>"`` for every failing field.
     """
     if not isinstance(data, Mapping):
-        raise ScenarioError(f"{source}: a scenario must be a mapping of sections, got {type(data).__name__}")
+        raise ScenarioError(
+            f"{source}: a scenario must be a mapping of sections, got {type(data).__name__}"
+        )
     try:
         return ScenarioModel.model_validate(data)
     except ValidationError as exc:

@@ -107,7 +107,7 @@ class WorkspaceCache:
                 return ws
         ws = self._factory(grid, *key)
         self._items.insert(0, (grid, key, ws))
-        del self._items[self._size:]
+        del self._items[self._size :]
         return ws
 
 

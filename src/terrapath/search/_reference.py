@@ -259,7 +259,11 @@ def reference_theta_star(
     cmin = float(free_costs.min()) if free_costs.size else 1.0
     S, G = ("S",), ("G",)  # the special nodes; corners are (x, y) tuples of floats
     xy = {S: (float(start[0]), float(start[1])), G: (float(goal[0]), float(goal[1]))}
-    goal_corners = {(float(i), float(j)) for i in _ref_corners_around(goal[0], nx) for j in _ref_corners_around(goal[1], ny)}
+    goal_corners = {
+        (float(i), float(j))
+        for i in _ref_corners_around(goal[0], nx)
+        for j in _ref_corners_around(goal[1], ny)
+    }
 
     def pos(n):
         return xy.get(n, n)
@@ -397,7 +401,13 @@ def reference_steering_lattice(
     # The square of half-side delta (lattice units), walked counter-clockwise from (delta, 0).
     square: list[tuple[int, int]] = []
     a, b = delta, 0
-    for dx, dy, n in ((0, 1, delta), (-1, 0, 2 * delta), (0, -1, 2 * delta), (1, 0, 2 * delta), (0, 1, delta)):
+    for dx, dy, n in (
+        (0, 1, delta),
+        (-1, 0, 2 * delta),
+        (0, -1, 2 * delta),
+        (1, 0, 2 * delta),
+        (0, 1, delta),
+    ):
         for _ in range(n):
             square.append((a, b))
             a, b = a + dx, b + dy
@@ -414,7 +424,11 @@ def reference_steering_lattice(
     def h(x: float, y: float, step: tuple[int, int] | None = None) -> float:
         if heuristic is not None:
             return heuristic_weight * heuristic(x, y, step)
-        return heuristic_weight * cmin * max(math.hypot(x - goal[0], y - goal[1]) - goal_tolerance, 0.0)
+        return (
+            heuristic_weight
+            * cmin
+            * max(math.hypot(x - goal[0], y - goal[1]) - goal_tolerance, 0.0)
+        )
 
     def bucket(x: float, y: float, d) -> tuple[int, int, object]:
         ix = min(max(math.floor(x), 0), nx - 1)
@@ -462,7 +476,11 @@ def reference_steering_lattice(
             heading_ok = goal_heading is None or turn_deg(ang[d], math.degrees(goal_heading)) <= (
                 goal_heading_tolerance_deg + 1e-9
             )
-            if heading_ok and math.hypot(there[0] - goal[0], there[1] - goal[1]) <= goal_tolerance and g2 < goal_state[0]:
+            if (
+                heading_ok
+                and math.hypot(there[0] - goal[0], there[1] - goal[1]) <= goal_tolerance
+                and g2 < goal_state[0]
+            ):
                 goal_state = (g2, (key, (qi, qj)))
                 heapq.heappush(heap, (g2, -g2, counter, GOAL))
                 counter += 1

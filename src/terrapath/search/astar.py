@@ -105,7 +105,9 @@ class AStarOptions:
             )
         object.__setattr__(self, "jump_points", jp.lower())
         if not isinstance(self.record_expanded, (bool, np.bool_)):
-            raise InvalidParameter(f"record_expanded: must be True or False, got {self.record_expanded!r}")
+            raise InvalidParameter(
+                f"record_expanded: must be True or False, got {self.record_expanded!r}"
+            )
 
 
 # ---------------------------------------------------------------------------- per-map workspace
@@ -117,7 +119,19 @@ class _Workspace(StampedWorkspace):
     """
 
     __slots__ = (
-        "H", "W", "_hcost", "_jps", "_mask", "free", "g", "grid", "heap", "parent", "stamp", "tag", "uniform",
+        "H",
+        "W",
+        "_hcost",
+        "_jps",
+        "_mask",
+        "free",
+        "g",
+        "grid",
+        "heap",
+        "parent",
+        "stamp",
+        "tag",
+        "uniform",
     )
 
     def __init__(self, grid: GridMap) -> None:
@@ -126,7 +140,9 @@ class _Workspace(StampedWorkspace):
         self.H, self.W = ny + 2, nx + 2
         n = self.H * self.W
         if n >= 2**31 - 1:
-            raise InvalidMap(f"cost: shape {grid.shape} has too many cells for the grid search (max 2**31 - 1 padded)")
+            raise InvalidMap(
+                f"cost: shape {grid.shape} has too many cells for the grid search (max 2**31 - 1 padded)"
+            )
         free = np.zeros((self.H, self.W), dtype=np.uint8)
         free[1:-1, 1:-1] = ~grid.lethal
         self.free = free.reshape(-1)
@@ -224,7 +240,11 @@ class _JpsPlus:
             if not self.table_fits() or self.spent_s < _TABLE_S_PER_CELL * self.n:
                 return False
             self.build_table()
-        if self.lm is None and self.landmarks_fit() and self.spent_s >= _LANDMARK_S_PER_CELL * LANDMARKS * self.n:
+        if (
+            self.lm is None
+            and self.landmarks_fit()
+            and self.spent_s >= _LANDMARK_S_PER_CELL * LANDMARKS * self.n
+        ):
             self.build_landmarks()
         return True
 
@@ -359,7 +379,11 @@ def plan_astar(
     # that have paid for it; its queue needs monotone keys, which a weighted heuristic breaks, so
     # w > 1 (and a map's first queries) scan online with the binary heap.
     jp = ws.jps if use_jps else None
-    table = jp.table if jp is not None and w == 1.0 and not opts.record_expanded and jp.ready() else None
+    table = (
+        jp.table
+        if jp is not None and w == 1.0 and not opts.record_expanded and jp.ready()
+        else None
+    )
     stats["jps_plus"] = table is not None
     if table is not None:
         tag = jp.next_tag()
@@ -386,7 +410,20 @@ def plan_astar(
 
         def step(todo: int) -> bool:
             radix[:] = jps_plus_search(
-                ws.free, table, ws.W, t, nodes, seen, tag, *radix, heads, state, fstate, todo, lm, lg
+                ws.free,
+                table,
+                ws.W,
+                t,
+                nodes,
+                seen,
+                tag,
+                *radix,
+                heads,
+                state,
+                fstate,
+                todo,
+                lm,
+                lg,
             )
             return state[3] == LIMIT
     else:
@@ -394,11 +431,24 @@ def plan_astar(
 
         def step(todo: int) -> bool:
             if use_jps:
-                heap[:] = jps_search(ws.free, ws.W, t, w, ws.g, ws.parent, ws.stamp, tag, *heap, state, fstate, todo)
+                heap[:] = jps_search(
+                    ws.free, ws.W, t, w, ws.g, ws.parent, ws.stamp, tag, *heap, state, fstate, todo
+                )
             else:
                 heap[:] = astar_search(
-                    ws.hcost, ws.mask, ws.W, t, w * grid.min_cost, ws.g, ws.parent, ws.stamp, tag,
-                    *heap, state, fstate, todo,
+                    ws.hcost,
+                    ws.mask,
+                    ws.W,
+                    t,
+                    w * grid.min_cost,
+                    ws.g,
+                    ws.parent,
+                    ws.stamp,
+                    tag,
+                    *heap,
+                    state,
+                    fstate,
+                    todo,
                 )
             return state[3] == LIMIT
 
@@ -420,7 +470,14 @@ def plan_astar(
         stats["expanded_xy"] = grid.cells_to_world(ex, ey).reshape(-1, 2)
     if status_code == EXHAUSTED:
         return PlanResult(
-            Status.NO_PATH, None, math.inf, math.inf, expansions, time.perf_counter() - t0, "astar", stats
+            Status.NO_PATH,
+            None,
+            math.inf,
+            math.inf,
+            expansions,
+            time.perf_counter() - t0,
+            "astar",
+            stats,
         )
     node = int(state[2])
     if table is not None:

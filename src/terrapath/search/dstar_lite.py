@@ -70,9 +70,20 @@ _INV_SQRT2 = 1.0 / math.sqrt(2.0)
 _OCT = math.sqrt(2.0) - 1.0
 
 
-def _no_path(reason: str, expansions: int, t0: float, method: str, stats: dict[str, Any]) -> PlanResult:
+def _no_path(
+    reason: str, expansions: int, t0: float, method: str, stats: dict[str, Any]
+) -> PlanResult:
     stats["reason"] = reason
-    return PlanResult(Status.NO_PATH, None, math.inf, math.inf, expansions, time.perf_counter() - t0, method, stats)
+    return PlanResult(
+        Status.NO_PATH,
+        None,
+        math.inf,
+        math.inf,
+        expansions,
+        time.perf_counter() - t0,
+        method,
+        stats,
+    )
 
 
 class IncrementalPlanner:
@@ -116,11 +127,15 @@ class IncrementalPlanner:
     24.213
     """
 
-    def __init__(self, grid: GridMap, goal: Any, method: str = "astar", heuristic_weight: float = 1.0) -> None:
+    def __init__(
+        self, grid: GridMap, goal: Any, method: str = "astar", heuristic_weight: float = 1.0
+    ) -> None:
         if not isinstance(grid, GridMap):
             raise InvalidParameter(f"grid: must be a GridMap, got {type(grid).__name__}")
         if not isinstance(method, str) or method not in INCREMENTAL_METHODS:
-            raise InvalidParameter(f"method: must be one of {', '.join(INCREMENTAL_METHODS)}, got {method!r}")
+            raise InvalidParameter(
+                f"method: must be one of {', '.join(INCREMENTAL_METHODS)}, got {method!r}"
+            )
         self._w = check_range("heuristic_weight", heuristic_weight, 1.0)
         if self._w != 1.0:
             # D* Lite's repairs and its greedy path extraction need a consistent heuristic; an
@@ -190,15 +205,21 @@ class IncrementalPlanner:
         if arr.size == 0:
             arr = arr.reshape(0, 2)
         if arr.ndim != 2 or arr.shape[1] != 2:
-            raise InvalidParameter(f"cells: must have shape (K, 2) of (ix, iy), got shape {arr.shape}")
+            raise InvalidParameter(
+                f"cells: must have shape (K, 2) of (ix, iy), got shape {arr.shape}"
+            )
         if arr.size and not (np.issubdtype(arr.dtype, np.integer) and arr.dtype != np.bool_):
-            raise InvalidParameter(f"cells: must be integer (ix, iy) cell indices, got dtype {arr.dtype}")
+            raise InvalidParameter(
+                f"cells: must be integer (ix, iy) cell indices, got dtype {arr.dtype}"
+            )
         arr = arr.astype(np.int64, copy=False)
         k = arr.shape[0]
         try:
             c = np.asarray(costs, dtype=np.float64)
         except (TypeError, ValueError):
-            raise InvalidMap(f"costs: must be numbers (cost per metre), got {type(costs).__name__}") from None
+            raise InvalidMap(
+                f"costs: must be numbers (cost per metre), got {type(costs).__name__}"
+            ) from None
         if c.ndim == 0:
             c = np.full(k, float(c))
         if c.shape != (k,):
@@ -215,7 +236,9 @@ class IncrementalPlanner:
         bad = ~(c > 0.0)  # NaN, zero and negative (including -inf)
         if bad.any():
             i = int(np.argmax(bad))
-            raise InvalidMap(f"costs[{i}]: must be finite > 0 or +inf (lethal), got {float(c[i])!r}")
+            raise InvalidMap(
+                f"costs[{i}]: must be finite > 0 or +inf (lethal), got {float(c[i])!r}"
+            )
         if k == 0:
             return 0
         # Last entry wins for repeated cells; keep only real changes.
@@ -278,7 +301,9 @@ class _DStarLite:
         self.H, self.W = ny + 2, nx + 2
         n = self.H * self.W
         if n >= 2**31 - 1:
-            raise InvalidMap(f"cost: shape {grid.shape} has too many cells for D* Lite (max 2**31 - 1 padded)")
+            raise InvalidMap(
+                f"cost: shape {grid.shape} has too many cells for D* Lite (max 2**31 - 1 padded)"
+            )
         free = np.zeros((self.H, self.W), dtype=np.uint8)
         free[1:-1, 1:-1] = ~grid.lethal
         self.free = free.reshape(-1)
@@ -288,7 +313,9 @@ class _DStarLite:
         self.mask = build_move_mask(self.free, self.W, self.H)
         gx, gy = grid.world_to_cell(*owner._goal, what="goal")
         if grid.lethal[gy, gx]:
-            raise GoalBlocked(f"goal: ({owner._goal[0]:g}, {owner._goal[1]:g}) m lies in lethal cell (ix={gx}, iy={gy})")
+            raise GoalBlocked(
+                f"goal: ({owner._goal[0]:g}, {owner._goal[1]:g}) m lies in lethal cell (ix={gx}, iy={gy})"
+            )
         self.goal_cell = (gx, gy)
         self.goal = self.flat(gx, gy)
         self.g = np.empty(n)
@@ -318,9 +345,27 @@ class _DStarLite:
                 keys, ties, items, self.size, self.kc1, self.kc2, self.inq, 9 * len(cells) + 16
             )
         self.size = DL.update_cells(
-            self.hcost, self.free, self.mask, self.W, self.H, cells, half, self.goal, max(self.last, 0),
-            self.hscale, self.km, self.searched, self.g, self.rhs, self.kc1, self.kc2, self.inq,
-            keys, ties, items, self.size,
+            self.hcost,
+            self.free,
+            self.mask,
+            self.W,
+            self.H,
+            cells,
+            half,
+            self.goal,
+            max(self.last, 0),
+            self.hscale,
+            self.km,
+            self.searched,
+            self.g,
+            self.rhs,
+            self.kc1,
+            self.kc2,
+            self.inq,
+            keys,
+            ties,
+            items,
+            self.size,
         )
         self.heap = (keys, ties, items)
 
@@ -337,7 +382,9 @@ class _DStarLite:
         s_xy = check_point(start, "start")
         sx, sy = grid.world_to_cell(*s_xy, what="start")
         if self.free[self.flat(sx, sy)] == 0:
-            raise StartBlocked(f"start: ({s_xy[0]:g}, {s_xy[1]:g}) m lies in lethal cell (ix={sx}, iy={sy})")
+            raise StartBlocked(
+                f"start: ({s_xy[0]:g}, {s_xy[1]:g}) m lies in lethal cell (ix={sx}, iy={sy})"
+            )
         s = self.flat(sx, sy)
         stats: dict[str, Any] = {
             "heuristic_weight": o._w,
@@ -357,8 +404,20 @@ class _DStarLite:
             self.hscale = o._w * o._hmin
             self.km = 0.0
             self.last = s
-            self.size = DL.seed(self.goal, s, self.W, self.hscale, self.g, self.rhs, self.kc1, self.kc2, self.inq,
-                                keys, ties, items)
+            self.size = DL.seed(
+                self.goal,
+                s,
+                self.W,
+                self.hscale,
+                self.g,
+                self.rhs,
+                self.kc1,
+                self.kc2,
+                self.inq,
+                keys,
+                ties,
+                items,
+            )
             self.searched = True
             stats["rebuilt"] = True
         elif s != self.last:
@@ -366,15 +425,32 @@ class _DStarLite:
             self.last = s
         state = np.array([self.size, 0, 0], dtype=np.int64)
         keys, ties, items = DL.search(
-            self.hcost, self.mask, self.W, s, self.goal, self.hscale, self.km, self.g, self.rhs,
-            self.kc1, self.kc2, self.inq, keys, ties, items, state, _UNLIMITED,
+            self.hcost,
+            self.mask,
+            self.W,
+            s,
+            self.goal,
+            self.hscale,
+            self.km,
+            self.g,
+            self.rhs,
+            self.kc1,
+            self.kc2,
+            self.inq,
+            keys,
+            ties,
+            items,
+            state,
+            _UNLIMITED,
         )
         self.heap = (keys, ties, items)
         self.size = int(state[0])
         expansions = int(state[1])
         if int(state[2]) == DL.EXHAUSTED:
             return _no_path("goal unreachable", expansions, t0, "astar", stats)
-        code, nodes, n, cost_cells = DL.extract(self.hcost, self.mask, self.W, s, self.goal, self.g, self.H * self.W)
+        code, nodes, n, cost_cells = DL.extract(
+            self.hcost, self.mask, self.W, s, self.goal, self.g, self.H * self.W
+        )
         if code != DL.EXTRACT_OK:
             raise RuntimeError(
                 f"astar (D* Lite): path extraction failed from {s_xy} after the search reached the start; "
@@ -384,8 +460,14 @@ class _DStarLite:
         path = Path.from_xy(grid.cells_to_world(ix - 1, iy - 1), start_yaw=heading)
         stats["g_start"] = float(grid.cells_to_metres(float(self.rhs[s])))
         return PlanResult(
-            Status.EXACT, path, float(grid.cells_to_metres(cost_cells)), path.length, expansions,
-            time.perf_counter() - t0, "astar", stats,
+            Status.EXACT,
+            path,
+            float(grid.cells_to_metres(cost_cells)),
+            path.length,
+            expansions,
+            time.perf_counter() - t0,
+            "astar",
+            stats,
         )
 
 
@@ -400,7 +482,9 @@ class _FieldDStar:
         self.WN, self.HN = nx + 3, ny + 3
         n = self.WN * self.HN
         if n >= 2**31 - 1:
-            raise InvalidMap(f"cost: shape {grid.shape} has too many corners for Field D* (max 2**31 - 1 padded)")
+            raise InvalidMap(
+                f"cost: shape {grid.shape} has too many corners for Field D* (max 2**31 - 1 padded)"
+            )
         cell = np.full((self.HN, self.WN), np.inf)
         cell[1 : ny + 1, 1 : nx + 1] = grid.cost
         self.cell = cell.reshape(-1)
@@ -434,9 +518,30 @@ class _FieldDStar:
                 keys, ties, items, self.size, self.kc1, self.kc2, self.inq, 16 * len(cells) + 32
             )
         self.size = FI.update_cells(
-            self.cell, self.usable, self.seed, self.pos, self.WN, self.HN, cells, costs,
-            self.gx, self.gy, self.last[0], self.last[1], self.hw, self.km, self.searched,
-            self.g, self.rhs, self.kc1, self.kc2, self.inq, keys, ties, items, self.size,
+            self.cell,
+            self.usable,
+            self.seed,
+            self.pos,
+            self.WN,
+            self.HN,
+            cells,
+            costs,
+            self.gx,
+            self.gy,
+            self.last[0],
+            self.last[1],
+            self.hw,
+            self.km,
+            self.searched,
+            self.g,
+            self.rhs,
+            self.kc1,
+            self.kc2,
+            self.inq,
+            keys,
+            ties,
+            items,
+            self.size,
         )
         self.heap = (keys, ties, items)
 
@@ -466,8 +571,25 @@ class _FieldDStar:
             self.km = 0.0
             self.last = (sx, sy)
             self.size = FI.queue_goal(
-                self.cell, self.usable, self.seed, self.WN, self.gx, self.gy, sx, sy, self.hw, self.km,
-                self.g, self.rhs, self.kc1, self.kc2, self.inq, keys, ties, items, 0,
+                self.cell,
+                self.usable,
+                self.seed,
+                self.WN,
+                self.gx,
+                self.gy,
+                sx,
+                sy,
+                self.hw,
+                self.km,
+                self.g,
+                self.rhs,
+                self.kc1,
+                self.kc2,
+                self.inq,
+                keys,
+                ties,
+                items,
+                0,
             )
             self.searched = True
             stats["rebuilt"] = True
@@ -478,8 +600,28 @@ class _FieldDStar:
         state = np.array([self.size, 0, 0], dtype=np.int64)
         fstate = np.array([start_cost(self.cell, self.g, self.WN, sx, sy, self.gx, self.gy)])
         keys, ties, items = FI.search(
-            self.cell, self.usable, self.seed, self.WN, sx, sy, self.gx, self.gy, self.hw, self.km, margin,
-            self.g, self.rhs, self.kc1, self.kc2, self.inq, keys, ties, items, state, fstate, _UNLIMITED,
+            self.cell,
+            self.usable,
+            self.seed,
+            self.WN,
+            sx,
+            sy,
+            self.gx,
+            self.gy,
+            self.hw,
+            self.km,
+            margin,
+            self.g,
+            self.rhs,
+            self.kc1,
+            self.kc2,
+            self.inq,
+            keys,
+            ties,
+            items,
+            state,
+            fstate,
+            _UNLIMITED,
         )
         self.heap = (keys, ties, items)
         self.size = int(state[0])
@@ -489,7 +631,9 @@ class _FieldDStar:
         if int(state[2]) == FI.EXHAUSTED or not math.isfinite(g_start):
             return _no_path("goal unreachable", expansions, t0, "field-dstar", stats)
         max_steps = 4 * self.WN * self.HN + 16
-        ecode, xs, ys, n, _ = extract_path(self.cell, self.g, self.WN, sx, sy, self.gx, self.gy, max_steps)
+        ecode, xs, ys, n, _ = extract_path(
+            self.cell, self.g, self.WN, sx, sy, self.gx, self.gy, max_steps
+        )
         if ecode != EXTRACT_OK:
             raise RuntimeError(
                 f"field-dstar (incremental): path extraction failed (code {ecode}) from start {s_xy} "
@@ -504,7 +648,9 @@ class _FieldDStar:
         xy = xy[keep]
         # path_cost on the current costs without building a GridMap snapshot (O(cells)).
         gc = _to_cells(grid, xy)
-        cost_cells = polyline_cost(self.o._cost, np.ascontiguousarray(gc[:, 0]), np.ascontiguousarray(gc[:, 1]))
+        cost_cells = polyline_cost(
+            self.o._cost, np.ascontiguousarray(gc[:, 0]), np.ascontiguousarray(gc[:, 1])
+        )
         if not math.isfinite(cost_cells):
             raise RuntimeError(
                 f"field-dstar (incremental): the extracted path from {s_xy} fails the exact blocking check; "
@@ -512,6 +658,12 @@ class _FieldDStar:
             )
         path = Path.from_xy(xy, start_yaw=heading)
         return PlanResult(
-            Status.EXACT, path, float(grid.cells_to_metres(cost_cells)), path.length, expansions,
-            time.perf_counter() - t0, "field-dstar", stats,
+            Status.EXACT,
+            path,
+            float(grid.cells_to_metres(cost_cells)),
+            path.length,
+            expansions,
+            time.perf_counter() - t0,
+            "field-dstar",
+            stats,
         )

@@ -100,7 +100,9 @@ class _Workspace:
         self.WN, self.HN = nx + 3, ny + 3
         n = self.WN * self.HN
         if n >= 2**31 - 1:
-            raise InvalidMap(f"cost: shape {grid.shape} has too many corners for Field D* (max 2**31 - 1 padded)")
+            raise InvalidMap(
+                f"cost: shape {grid.shape} has too many corners for Field D* (max 2**31 - 1 padded)"
+            )
         cell = np.full((self.HN, self.WN), np.inf)
         cell[1 : ny + 1, 1 : nx + 1] = grid.cost
         self.cell = cell.reshape(-1)
@@ -134,7 +136,13 @@ def _to_padded(grid: GridMap, xy: tuple[float, float]) -> tuple[float, float]:
 
 
 def _check_free(
-    ws: _Workspace, px: float, py: float, xy: tuple[float, float], cell: tuple[int, int], what: str, err: type
+    ws: _Workspace,
+    px: float,
+    py: float,
+    xy: tuple[float, float],
+    cell: tuple[int, int],
+    what: str,
+    err: type,
 ) -> None:
     """Raise ``err`` unless some free cell's closed square contains the padded point.
 
@@ -231,7 +239,24 @@ def plan_field_dstar(
 
     def step(todo: int) -> bool:
         search(
-            ws.cell, ws.usable, ws.WN, sx, sy, gx, gy, hw, False, g, rhs, keys, ties, items, pos, state, fstate, todo
+            ws.cell,
+            ws.usable,
+            ws.WN,
+            sx,
+            sy,
+            gx,
+            gy,
+            hw,
+            False,
+            g,
+            rhs,
+            keys,
+            ties,
+            items,
+            pos,
+            state,
+            fstate,
+            todo,
         )
         return state[2] == LIMIT
 
@@ -243,10 +268,28 @@ def plan_field_dstar(
     }
     code = int(state[2])
     if code == EXHAUSTED:
-        return PlanResult(Status.NO_PATH, None, math.inf, math.inf, expansions, time.perf_counter() - t0, _METHOD, stats)
+        return PlanResult(
+            Status.NO_PATH,
+            None,
+            math.inf,
+            math.inf,
+            expansions,
+            time.perf_counter() - t0,
+            _METHOD,
+            stats,
+        )
     if code == LIMIT:
         stats["limit"] = limit_hit
-        return PlanResult(Status.TIMEOUT, None, math.inf, math.inf, expansions, time.perf_counter() - t0, _METHOD, stats)
+        return PlanResult(
+            Status.TIMEOUT,
+            None,
+            math.inf,
+            math.inf,
+            expansions,
+            time.perf_counter() - t0,
+            _METHOD,
+            stats,
+        )
     assert code == FOUND
     max_steps = 4 * ws.WN * ws.HN + 16
     ecode, xs, ys, n, _ = extract_path(ws.cell, g, ws.WN, sx, sy, gx, gy, max_steps)
@@ -270,4 +313,6 @@ def plan_field_dstar(
         )
     path = Path.from_xy(xy, start_yaw=heading)
     status = Status.EXACT if w == 1.0 else Status.APPROXIMATE
-    return PlanResult(status, path, cost, path.length, expansions, time.perf_counter() - t0, _METHOD, stats)
+    return PlanResult(
+        status, path, cost, path.length, expansions, time.perf_counter() - t0, _METHOD, stats
+    )

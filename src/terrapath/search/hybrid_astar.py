@@ -181,11 +181,15 @@ class HybridAStarOptions:
         setf("n_headings", check_int_range("n_headings", self.n_headings, 8, 720))
         n_steer = check_int_range("n_steer", self.n_steer, 3, 101)
         if n_steer % 2 == 0:
-            raise InvalidParameter(f"n_steer: must be odd (straight included), got {self.n_steer!r}")
+            raise InvalidParameter(
+                f"n_steer: must be odd (straight included), got {self.n_steer!r}"
+            )
         setf("n_steer", n_steer)
         model = self.motion_model
         if not isinstance(model, str) or model.lower() not in _MODELS:
-            raise InvalidParameter(f"motion_model: must be one of {', '.join(_MODELS)}, got {model!r}")
+            raise InvalidParameter(
+                f"motion_model: must be one of {', '.join(_MODELS)}, got {model!r}"
+            )
         model = model.lower()
         if self.reverse is not None:
             if not isinstance(self.reverse, (bool, np.bool_)):
@@ -199,27 +203,51 @@ class HybridAStarOptions:
             setf("reverse", bool(self.reverse))
         setf("motion_model", model)
         setf("chord_cells", check_range("chord_cells", self.chord_cells, math.sqrt(2.0) - 1e-12))
-        setf("sample_step_cells", check_range("sample_step_cells", self.sample_step_cells, 0.01, 10.0))
-        for name in ("non_straight_penalty", "steer_change_penalty", "reverse_penalty", "heuristic_weight"):
+        setf(
+            "sample_step_cells",
+            check_range("sample_step_cells", self.sample_step_cells, 0.01, 10.0),
+        )
+        for name in (
+            "non_straight_penalty",
+            "steer_change_penalty",
+            "reverse_penalty",
+            "heuristic_weight",
+        ):
             setf(name, check_range(name, getattr(self, name), 1.0))
-        setf("gear_change_penalty_m", check_range("gear_change_penalty_m", self.gear_change_penalty_m, 0.0))
+        setf(
+            "gear_change_penalty_m",
+            check_range("gear_change_penalty_m", self.gear_change_penalty_m, 0.0),
+        )
         h2d = self.obstacle_heuristic
         if not isinstance(h2d, str) or h2d.lower() not in _H2D:
-            raise InvalidParameter(f"obstacle_heuristic: must be one of {', '.join(_H2D)}, got {h2d!r}")
+            raise InvalidParameter(
+                f"obstacle_heuristic: must be one of {', '.join(_H2D)}, got {h2d!r}"
+            )
         setf("obstacle_heuristic", h2d.lower())
         scale = check_range("obstacle_heuristic_scale", self.obstacle_heuristic_scale, 0.0, 1.0)
         if scale <= 0.0:
-            raise InvalidParameter(f"obstacle_heuristic_scale: must be in (0, 1], got {self.obstacle_heuristic_scale!r}")
+            raise InvalidParameter(
+                f"obstacle_heuristic_scale: must be in (0, 1], got {self.obstacle_heuristic_scale!r}"
+            )
         setf("obstacle_heuristic_scale", scale)
         for name in ("analytic_expansion", "smooth"):
             v = getattr(self, name)
             if not isinstance(v, (bool, np.bool_)):
                 raise InvalidParameter(f"{name}: must be a bool, got {v!r}")
             setf(name, bool(v))
-        setf("analytic_expansion_ratio", check_positive("analytic_expansion_ratio", self.analytic_expansion_ratio))
-        setf("analytic_max_length_m", check_optional_positive("analytic_max_length_m", self.analytic_max_length_m))
+        setf(
+            "analytic_expansion_ratio",
+            check_positive("analytic_expansion_ratio", self.analytic_expansion_ratio),
+        )
+        setf(
+            "analytic_max_length_m",
+            check_optional_positive("analytic_max_length_m", self.analytic_max_length_m),
+        )
         if self.analytic_cost_ratio is not None:
-            setf("analytic_cost_ratio", check_range("analytic_cost_ratio", self.analytic_cost_ratio, 1.0))
+            setf(
+                "analytic_cost_ratio",
+                check_range("analytic_cost_ratio", self.analytic_cost_ratio, 1.0),
+            )
         setf("goal_tolerance_m", check_optional_positive("goal_tolerance_m", self.goal_tolerance_m))
         setf(
             "goal_heading_tolerance_deg",
@@ -227,7 +255,9 @@ class HybridAStarOptions:
         )
         mode = self.goal_heading_mode
         if not isinstance(mode, str) or mode.lower() not in _GOAL_MODES:
-            raise InvalidParameter(f"goal_heading_mode: must be one of {', '.join(_GOAL_MODES)}, got {mode!r}")
+            raise InvalidParameter(
+                f"goal_heading_mode: must be one of {', '.join(_GOAL_MODES)}, got {mode!r}"
+            )
         setf("goal_heading_mode", mode.lower())
         if self.max_expansions is not None:
             setf("max_expansions", check_int_range("max_expansions", self.max_expansions, 1))
@@ -237,7 +267,13 @@ class HybridAStarOptions:
 # ---------------------------------------------------------------------------- cached tables
 @lru_cache(maxsize=16)
 def _primitives(
-    vehicle: Vehicle, resolution: float, n_headings: int, n_steer: int, chord: float, reverse: bool, step: float
+    vehicle: Vehicle,
+    resolution: float,
+    n_headings: int,
+    n_steer: int,
+    chord: float,
+    reverse: bool,
+    step: float,
 ) -> ArcPrimitives:
     return arc_primitives(
         vehicle, resolution, n_headings, n_steer, chord, reverse, sample_step_cells=step
@@ -358,7 +394,9 @@ def plan_hybrid_astar(
     if mode == "auto":
         mode = "any" if goal_heading is None else "fixed"
     if mode in ("fixed", "either") and goal_heading is None:
-        raise InvalidParameter(f"goal_heading: goal_heading_mode={mode!r} needs a goal heading, got None")
+        raise InvalidParameter(
+            f"goal_heading: goal_heading_mode={mode!r} needs a goal heading, got None"
+        )
     gyaw = _heading(goal_heading, "goal_heading") if goal_heading is not None else 0.0
     gyaw2 = float(wrap_angle(gyaw + math.pi))
     rs = opts.motion_model == "reeds-shepp"
@@ -379,7 +417,15 @@ def plan_hybrid_astar(
     def body_hits(x: float, y: float, yaw: float) -> bool:
         gx_, gy_ = grid.world_to_grid((x, y))
         if not footprint_collides(
-            grid.lethal, float(gx_), float(gy_), yaw, fps.n_headings, fps.n_sub, fps.start, fps.dx, fps.dy
+            grid.lethal,
+            float(gx_),
+            float(gy_),
+            yaw,
+            fps.n_headings,
+            fps.n_sub,
+            fps.start,
+            fps.dx,
+            fps.dy,
         ):
             return False
         return body_overlaps_lethal(grid, veh, (x, y, yaw))
@@ -397,14 +443,24 @@ def plan_hybrid_astar(
         g_c = grid.world_to_grid(gxy)
         goal_free = any(
             not footprint_collides(
-                grid.lethal, float(g_c[0]), float(g_c[1]), 2.0 * math.pi * k / nh, fps.n_headings, fps.n_sub,
-                fps.start, fps.dx, fps.dy,
+                grid.lethal,
+                float(g_c[0]),
+                float(g_c[1]),
+                2.0 * math.pi * k / nh,
+                fps.n_headings,
+                fps.n_sub,
+                fps.start,
+                fps.dx,
+                fps.dy,
             )
             for k in range(nh)
         )
     if not goal_free:
-        what = {"fixed": f"pose {_pose_text(gxy[0], gxy[1], gyaw)}", "either": "both goal headings",
-                "any": "every heading"}[mode]
+        what = {
+            "fixed": f"pose {_pose_text(gxy[0], gxy[1], gyaw)}",
+            "either": "both goal headings",
+            "any": "every heading",
+        }[mode]
         raise GoalBlocked(
             f"goal: the vehicle footprint at ({gxy[0]:g}, {gxy[1]:g}) m collides with a lethal cell or "
             f"leaves the map at {what}"
@@ -428,7 +484,11 @@ def plan_hybrid_astar(
     s_c = grid.world_to_grid(sxy)
     g_c = grid.world_to_grid(gxy)
     minc = grid.min_cost
-    tol_cells = 0.5 * length_cells if opts.goal_tolerance_m is None else grid.metres_to_cells(opts.goal_tolerance_m)
+    tol_cells = (
+        0.5 * length_cells
+        if opts.goal_tolerance_m is None
+        else grid.metres_to_cells(opts.goal_tolerance_m)
+    )
     fp = np.zeros(K.N_PARAMS)
     fp[K.P_GX], fp[K.P_GY], fp[K.P_GYAW], fp[K.P_GYAW2] = g_c[0], g_c[1], gyaw, gyaw2
     fp[K.P_TOL] = tol_cells
@@ -441,7 +501,11 @@ def plan_hybrid_astar(
     fp[K.P_REVERSE] = opts.reverse_penalty
     fp[K.P_GEAR] = grid.metres_to_cells(opts.gear_change_penalty_m) * minc
     fp[K.P_RATIO] = opts.analytic_expansion_ratio
-    fp[K.P_MAXLEN] = 0.0 if opts.analytic_max_length_m is None else grid.metres_to_cells(opts.analytic_max_length_m)
+    fp[K.P_MAXLEN] = (
+        0.0
+        if opts.analytic_max_length_m is None
+        else grid.metres_to_cells(opts.analytic_max_length_m)
+    )
     fp[K.P_COSTRATIO] = 0.0 if opts.analytic_cost_ratio is None else opts.analytic_cost_ratio
     fp[K.P_H2D_SCALE] = opts.obstacle_heuristic_scale
     fp[K.P_GOAL_OFF] = math.hypot(g_c[0] - (gcell[0] + 0.5), g_c[1] - (gcell[1] + 0.5))
@@ -491,7 +555,17 @@ def plan_hybrid_astar(
         sc0, sc1 = scell
         if h2d_mode == 1:
             v, bkeys, bties, bitems = K.backward_value(
-                hcost, bmask, ws.W, bw.target, minc, bw.bg, bw.bstamp, bkeys, bties, bitems, bw.bstate,
+                hcost,
+                bmask,
+                ws.W,
+                bw.target,
+                minc,
+                bw.bg,
+                bw.bstamp,
+                bkeys,
+                bties,
+                bitems,
+                bw.bstate,
                 ws.flat(sc0, sc1),
             )
         else:
@@ -513,7 +587,16 @@ def plan_hybrid_astar(
     if math.isinf(h0):
         bw.heap = (bkeys, bties, bitems)
         stats.update(expansions=0, analytic_shot_used=False, n_cusps=0, objective=math.inf)
-        return PlanResult(Status.NO_PATH, None, math.inf, math.inf, 0, time.perf_counter() - t0, "hybrid-astar", stats)
+        return PlanResult(
+            Status.NO_PATH,
+            None,
+            math.inf,
+            math.inf,
+            0,
+            time.perf_counter() - t0,
+            "hybrid-astar",
+            stats,
+        )
     keys[0], ties[0], items[0] = nfs[0], 0.0, 0
     state[K.S_HEAP], state[K.S_NODES], state[K.S_BEST], state[K.S_HASH] = 1, 1, 0, 1
     slot = int(K._slot(hkeys, np.int64((int(s_c[1]) * grid.nx + int(s_c[0])) * nh + k0)))
@@ -531,20 +614,56 @@ def plan_hybrid_astar(
         tk = time.perf_counter()
         exp_before = int(state[K.S_EXP])
         bkeys, bties, bitems = K.hybrid_search(
-            cost2, grid.lethal, pdx, pdy, prims.dbin, prims.steer_index, prims.direction, samp,
-            fps.n_headings, fps.n_sub, fps.start, fps.dx, fps.dy,
-            fp, ip, hcost, bmask, hfield,
-            nxs, nys, nks, ngs, nfs, nhs, npar, nprim, nclosed,
-            hkeys, hvals, keys, ties, items,
-            bw.bg, bw.bstamp, bkeys, bties, bitems, bw.bstate,
-            state, fstate, todo,
+            cost2,
+            grid.lethal,
+            pdx,
+            pdy,
+            prims.dbin,
+            prims.steer_index,
+            prims.direction,
+            samp,
+            fps.n_headings,
+            fps.n_sub,
+            fps.start,
+            fps.dx,
+            fps.dy,
+            fp,
+            ip,
+            hcost,
+            bmask,
+            hfield,
+            nxs,
+            nys,
+            nks,
+            ngs,
+            nfs,
+            nhs,
+            npar,
+            nprim,
+            nclosed,
+            hkeys,
+            hvals,
+            keys,
+            ties,
+            items,
+            bw.bg,
+            bw.bstamp,
+            bkeys,
+            bties,
+            bitems,
+            bw.bstate,
+            state,
+            fstate,
+            todo,
         )
         st = int(state[K.S_STATUS])
         if st == K.GROW:
             n_nodes = int(state[K.S_NODES])
             if n_nodes + P > len(nxs):
                 new = 2 * len(nxs)
-                nxs, nys, ngs, nfs, nhs = (np.concatenate([a, np.empty(new - len(a))]) for a in (nxs, nys, ngs, nfs, nhs))
+                nxs, nys, ngs, nfs, nhs = (
+                    np.concatenate([a, np.empty(new - len(a))]) for a in (nxs, nys, ngs, nfs, nhs)
+                )
                 nks = np.concatenate([nks, np.empty(new - len(nks), dtype=np.int64)])
                 npar = np.concatenate([npar, np.empty(new - len(npar), dtype=np.int32)])
                 nprim = np.concatenate([nprim, np.empty(new - len(nprim), dtype=np.int32)])
@@ -577,19 +696,35 @@ def plan_hybrid_astar(
     if st == K.EXHAUSTED:
         stats.update(analytic_shot_used=False, n_cusps=0, objective=math.inf)
         return PlanResult(
-            Status.NO_PATH, None, math.inf, math.inf, expansions, time.perf_counter() - t0, "hybrid-astar", stats
+            Status.NO_PATH,
+            None,
+            math.inf,
+            math.inf,
+            expansions,
+            time.perf_counter() - t0,
+            "hybrid-astar",
+            stats,
         )
     found = st == K.FOUND
     node = int(state[K.S_FOUND]) if found else int(state[K.S_BEST])
-    poses, dirs = K.extract_poses(nxs, nys, nks, npar, nprim, samp, prims.direction, node, delta, nh)
+    poses, dirs = K.extract_poses(
+        nxs, nys, nks, npar, nprim, samp, prims.direction, node, delta, nh
+    )
     objective = float(ngs[node])
     shot = found and int(state[K.S_REACHED]) == K.REACHED_SHOT
     n_search = len(poses)
     curve_cells = (n_search - 1) // samp.shape[2] * length_cells
     if shot:
         sp, sd, shot_len = K.shot_poses(
-            float(nxs[node]), float(nys[node]), float(wrap_angle(nks[node] * D + delta)), float(g_c[0]),
-            float(g_c[1]), float(fstate[K.F_SHOT_YAW]), radius_cells, opts.sample_step_cells, rs,
+            float(nxs[node]),
+            float(nys[node]),
+            float(wrap_angle(nks[node] * D + delta)),
+            float(g_c[0]),
+            float(g_c[1]),
+            float(fstate[K.F_SHOT_YAW]),
+            radius_cells,
+            opts.sample_step_cells,
+            rs,
         )
         if n_search == 1:
             dirs[0] = sd[0]
@@ -602,9 +737,13 @@ def plan_hybrid_astar(
     if opts.smooth and n_search >= 5:
         # the primitive chain is smoothed; the analytic tail is already a shortest bounded-curvature
         # curve and stays as it is (the junction pose and its neighbour do not move)
-        head = smooth_hybrid_path(grid, Path(xy[:n_search], poses[:n_search, 2], dirs[:n_search]), veh, footprints=fps)
+        head = smooth_hybrid_path(
+            grid, Path(xy[:n_search], poses[:n_search, 2], dirs[:n_search]), veh, footprints=fps
+        )
         path = Path(
-            np.concatenate([head.xy, xy[n_search:]]), np.concatenate([head.yaw, poses[n_search:, 2]]), dirs
+            np.concatenate([head.xy, xy[n_search:]]),
+            np.concatenate([head.yaw, poses[n_search:, 2]]),
+            dirs,
         )
     stats["analytic_shot_used"] = bool(shot)
     stats["n_cusps"] = _count_cusps(path.direction)
@@ -617,5 +756,12 @@ def plan_hybrid_astar(
         status = Status.TIMEOUT
         stats["limit"] = limit_hit
     return PlanResult(
-        status, path, path_cost(grid, path), path.length, expansions, time.perf_counter() - t0, "hybrid-astar", stats
+        status,
+        path,
+        path_cost(grid, path),
+        path.length,
+        expansions,
+        time.perf_counter() - t0,
+        "hybrid-astar",
+        stats,
     )

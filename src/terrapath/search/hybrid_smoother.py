@@ -83,13 +83,17 @@ class HybridSmootherOptions:
         object.__setattr__(self, "w_data", wd)
         object.__setattr__(self, "rounds", check_int_range("rounds", self.rounds, 1))
         object.__setattr__(
-            self, "iterations_per_round", check_int_range("iterations_per_round", self.iterations_per_round, 1)
+            self,
+            "iterations_per_round",
+            check_int_range("iterations_per_round", self.iterations_per_round, 1),
         )
         object.__setattr__(self, "tolerance_m", check_positive("tolerance_m", self.tolerance_m))
 
 
 @lru_cache(maxsize=16)
-def footprints_for(vehicle: Vehicle, resolution_m: float, n_headings: int = 72) -> OrientedFootprints:
+def footprints_for(
+    vehicle: Vehicle, resolution_m: float, n_headings: int = 72
+) -> OrientedFootprints:
     """The (cached) oriented-footprint table of ``vehicle`` on ``resolution_m`` cells."""
     return oriented_footprints(vehicle, resolution_m, n_headings)
 
@@ -147,7 +151,9 @@ def smooth_hybrid_path(
         raise InvalidParameter(f"vehicle: must be a Vehicle, got {type(veh).__name__}")
     opts = HybridSmootherOptions() if options is None else options
     if not isinstance(opts, HybridSmootherOptions):
-        raise InvalidParameter(f"options: must be a HybridSmootherOptions, got {type(opts).__name__}")
+        raise InvalidParameter(
+            f"options: must be a HybridSmootherOptions, got {type(opts).__name__}"
+        )
     fps = footprints_for(veh, grid.resolution) if footprints is None else footprints
     if fps.resolution_m != grid.resolution:
         raise InvalidParameter(
@@ -167,8 +173,22 @@ def smooth_hybrid_path(
         syaw = yaws[a : b + 1].copy()
         gear = int(path.direction[min(a + 1, b)])
         smooth_segment(
-            sx, sy, syaw, gear, kmax, opts.w_smooth, opts.w_data, opts.rounds, opts.iterations_per_round, tol,
-            grid.lethal, fps.n_headings, fps.n_sub, fps.start, fps.dx, fps.dy,
+            sx,
+            sy,
+            syaw,
+            gear,
+            kmax,
+            opts.w_smooth,
+            opts.w_data,
+            opts.rounds,
+            opts.iterations_per_round,
+            tol,
+            grid.lethal,
+            fps.n_headings,
+            fps.n_sub,
+            fps.start,
+            fps.dx,
+            fps.dy,
         )
         xs[a : b + 1] = sx
         ys[a : b + 1] = sy

@@ -16,7 +16,15 @@ from ..errors import InvalidParameter
 from ..maps.grid import GridMap
 from .result import PlanResult
 
-__all__ = ["BODY_CHECKING_METHODS", "CAR_LIKE_METHODS", "METHODS", "available_methods", "method_options", "plan", "plan_scenario"]
+__all__ = [
+    "BODY_CHECKING_METHODS",
+    "CAR_LIKE_METHODS",
+    "METHODS",
+    "available_methods",
+    "method_options",
+    "plan",
+    "plan_scenario",
+]
 
 #: method name -> (module, adapter function, options dataclass)
 METHODS: dict[str, tuple[str, str, str]] = {
@@ -24,8 +32,16 @@ METHODS: dict[str, tuple[str, str, str]] = {
     "field-dstar": ("terrapath.search.field_dstar", "plan_field_dstar", "FieldDStarOptions"),
     "astar-smooth": ("terrapath.search.smoothing", "plan_astar_smooth", "AStarSmoothOptions"),
     "theta-star": ("terrapath.search.theta_star", "plan_theta_star", "ThetaStarOptions"),
-    "lazy-theta-star": ("terrapath.search.theta_star", "plan_lazy_theta_star", "LazyThetaStarOptions"),
-    "steering-lattice": ("terrapath.search.steering_lattice", "plan_steering_lattice", "SteeringLatticeOptions"),
+    "lazy-theta-star": (
+        "terrapath.search.theta_star",
+        "plan_lazy_theta_star",
+        "LazyThetaStarOptions",
+    ),
+    "steering-lattice": (
+        "terrapath.search.steering_lattice",
+        "plan_steering_lattice",
+        "SteeringLatticeOptions",
+    ),
     "hybrid-astar": ("terrapath.search.hybrid_astar", "plan_hybrid_astar", "HybridAStarOptions"),
 }
 
@@ -37,7 +53,9 @@ def available_methods() -> list[str]:
 
 def _resolve(method: str) -> tuple[Any, type]:
     if not isinstance(method, str) or method not in METHODS:
-        raise InvalidParameter(f"method: unknown method {method!r}; expected one of {', '.join(METHODS)}")
+        raise InvalidParameter(
+            f"method: unknown method {method!r}; expected one of {', '.join(METHODS)}"
+        )
     mod_name, fn_name, opt_name = METHODS[method]
     mod = importlib.import_module(mod_name)
     return getattr(mod, fn_name), getattr(mod, opt_name)
@@ -113,7 +131,9 @@ def plan(
         try:
             gh = float(goal_heading)
         except (TypeError, ValueError):
-            raise InvalidParameter(f"goal_heading: must be a number in radians or None, got {goal_heading!r}") from None
+            raise InvalidParameter(
+                f"goal_heading: must be a number in radians or None, got {goal_heading!r}"
+            ) from None
         if not math.isfinite(gh):
             raise InvalidParameter(f"goal_heading: must be finite, got {goal_heading!r}")
     return fn(grid, start, goal, opts, heading=h, goal_heading=gh, vehicle=vehicle)
@@ -140,7 +160,11 @@ def plan_scenario(scenario: Any, method: str | None = None, **options: Any) -> P
     name = method or planner.method
     opts = dict(planner.options) if name == planner.method else {}
     opts.update(options)
-    grid = scenario.grid if name in BODY_CHECKING_METHODS else scenario.grid.inflate_for(scenario.vehicle)
+    grid = (
+        scenario.grid
+        if name in BODY_CHECKING_METHODS
+        else scenario.grid.inflate_for(scenario.vehicle)
+    )
     return plan(
         grid,
         scenario.start,

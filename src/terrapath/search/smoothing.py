@@ -93,7 +93,9 @@ class AStarSmoothOptions:
     def __post_init__(self) -> None:
         check_search_limits(self)
         object.__setattr__(
-            self, "smoothing_lookahead", check_int_range("smoothing_lookahead", self.smoothing_lookahead, 1)
+            self,
+            "smoothing_lookahead",
+            check_int_range("smoothing_lookahead", self.smoothing_lookahead, 1),
         )
         # Validated (and normalised) by AStarOptions itself.
         object.__setattr__(self, "jump_points", self.astar_options().jump_points)
@@ -181,12 +183,25 @@ def plan_astar_smooth(
     sx, sy, six, siy = endpoint_in_cells(grid, s_xy, "start")
     gx, gy, gix, giy = endpoint_in_cells(grid, g_xy, "goal")
     res = plan_astar(
-        grid, grid.cell_center(six, siy), grid.cell_center(gix, giy), opts.astar_options(), heading=heading
+        grid,
+        grid.cell_center(six, siy),
+        grid.cell_center(gix, giy),
+        opts.astar_options(),
+        heading=heading,
     )
     stats: dict[str, Any] = dict(res.stats)
     stats["astar_cost"] = res.cost
     if res.path is None:
-        return PlanResult(res.status, None, math.inf, math.inf, res.expansions, time.perf_counter() - t0, _METHOD, stats)
+        return PlanResult(
+            res.status,
+            None,
+            math.inf,
+            math.inf,
+            res.expansions,
+            time.perf_counter() - t0,
+            _METHOD,
+            stats,
+        )
     centres = grid.world_to_grid(res.path.xy)
     parts = [np.array([[sx, sy]]), centres]
     if res.status is not Status.TIMEOUT:
@@ -208,5 +223,11 @@ def plan_astar_smooth(
             "this is a bug in terrapath, please report it"
         )
     path = Path.from_xy(xy, start_yaw=heading)
-    status = res.status if res.status is not Status.EXACT or opts.heuristic_weight == 1.0 else Status.APPROXIMATE
-    return PlanResult(status, path, cost, path.length, res.expansions, time.perf_counter() - t0, _METHOD, stats)
+    status = (
+        res.status
+        if res.status is not Status.EXACT or opts.heuristic_weight == 1.0
+        else Status.APPROXIMATE
+    )
+    return PlanResult(
+        status, path, cost, path.length, res.expansions, time.perf_counter() - t0, _METHOD, stats
+    )

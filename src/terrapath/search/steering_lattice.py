@@ -209,7 +209,9 @@ class SteeringLatticeOptions:
 
     def __post_init__(self) -> None:
         if self.heuristic not in _HEURISTICS:
-            raise InvalidParameter(f"heuristic: must be one of {', '.join(map(repr, _HEURISTICS))}, got {self.heuristic!r}")
+            raise InvalidParameter(
+                f"heuristic: must be one of {', '.join(map(repr, _HEURISTICS))}, got {self.heuristic!r}"
+            )
         object.__setattr__(self, "delta", check_int_range("delta", self.delta, 1, 64))
         if self.max_heading_change_deg is not None:
             lim = check_range("max_heading_change_deg", self.max_heading_change_deg, 0.0, 180.0)
@@ -219,12 +221,20 @@ class SteeringLatticeOptions:
                 )
             object.__setattr__(self, "max_heading_change_deg", lim)
         object.__setattr__(
-            self, "turn_penalty_per_rad", check_range("turn_penalty_per_rad", self.turn_penalty_per_rad, 0.0)
+            self,
+            "turn_penalty_per_rad",
+            check_range("turn_penalty_per_rad", self.turn_penalty_per_rad, 0.0),
         )
         if self.n_heading_bins is not None:
-            object.__setattr__(self, "n_heading_bins", check_int_range("n_heading_bins", self.n_heading_bins, 1, 4096))
+            object.__setattr__(
+                self,
+                "n_heading_bins",
+                check_int_range("n_heading_bins", self.n_heading_bins, 1, 4096),
+            )
         object.__setattr__(
-            self, "goal_tolerance_cells", check_positive("goal_tolerance_cells", self.goal_tolerance_cells)
+            self,
+            "goal_tolerance_cells",
+            check_positive("goal_tolerance_cells", self.goal_tolerance_cells),
         )
         object.__setattr__(
             self,
@@ -315,7 +325,9 @@ def _direction_tables(delta: int, limit_rad: float, n_bins: int | None) -> tuple
 def _uniform_bin(heading: Any, n_bins: int) -> np.ndarray:
     """Uniform heading bin (width 2 pi / n, centred on multiples of it) of each heading."""
     w = _TWO_PI / n_bins
-    return (np.floor((np.asarray(heading) + math.pi) / w + 0.5).astype(np.int64) % n_bins).astype(np.int32)
+    return (np.floor((np.asarray(heading) + math.pi) / w + 0.5).astype(np.int64) % n_bins).astype(
+        np.int32
+    )
 
 
 # ---------------------------------------------------------------------------- per-map workspace
@@ -357,7 +369,9 @@ _FIELDS_SIZE = 4
 _EMPTY2 = np.zeros((1, 1))
 
 
-def _bound_fields(grid: GridMap, gx: float, gy: float, goal_tol: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _bound_fields(
+    grid: GridMap, gx: float, gy: float, goal_tol: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The vertex values of the cost-to-go bound for one (map, goal, tolerance), cached."""
     for g, x, y, t, fields in _FIELDS:
         if g is grid and x == gx and y == gy and t == goal_tol:
@@ -370,7 +384,9 @@ def _bound_fields(grid: GridMap, gx: float, gy: float, goal_tol: float) -> tuple
     return fields
 
 
-def lattice_cost_to_go_bound(grid: GridMap, goal: Any, points: Any, goal_tolerance_cells: float = 0.5) -> np.ndarray:
+def lattice_cost_to_go_bound(
+    grid: GridMap, goal: Any, points: Any, goal_tolerance_cells: float = 0.5
+) -> np.ndarray:
     """The ``"cost-to-go"`` heuristic: a lower bound on the cost from points to the goal disc.
 
     Parameters
@@ -481,7 +497,9 @@ def plan_steering_lattice(
     t0 = time.perf_counter()
     opts = options if options is not None else SteeringLatticeOptions()
     if not isinstance(opts, SteeringLatticeOptions):
-        raise InvalidParameter(f"options: must be a SteeringLatticeOptions, got {type(opts).__name__}")
+        raise InvalidParameter(
+            f"options: must be a SteeringLatticeOptions, got {type(opts).__name__}"
+        )
     heading = check_finite("heading", heading)
     if goal_heading is not None:
         goal_heading = check_finite("goal_heading", goal_heading)
@@ -494,7 +512,9 @@ def plan_steering_lattice(
     delta = opts.delta
     lim_deg = _limit_deg(opts, grid, vehicle)
     lim = math.radians(lim_deg)
-    off_i, off_j, theta, allowed, dturn, dir_bin_d, nbins = _direction_tables(delta, lim, opts.n_heading_bins)
+    off_i, off_j, theta, allowed, dturn, dir_bin_d, nbins = _direction_tables(
+        delta, lim, opts.n_heading_bins
+    )
     n_dirs = theta.shape[0]
     start_yaw = float(_wrap(heading))
 
@@ -532,7 +552,9 @@ def plan_steering_lattice(
         "n_directions": n_dirs,
         "n_heading_bins": nbins,
         "max_heading_change_deg": lim_deg,
-        "min_turn_radius_m": grid.cells_to_metres(1.0 / (2.0 * math.sin(lim / 2.0))) if lim < math.pi else 0.0,
+        "min_turn_radius_m": grid.cells_to_metres(1.0 / (2.0 * math.sin(lim / 2.0)))
+        if lim < math.pi
+        else 0.0,
         "heuristic_weight": w,
         "heuristic": opts.heuristic,
         "suboptimality_bound": w,
@@ -552,7 +574,9 @@ def plan_steering_lattice(
         if goal_heading is not None:
             stats["goal_heading_error_deg"] = heading_err(start_yaw)
         status = Status.EXACT if w == 1.0 else Status.APPROXIMATE
-        return PlanResult(status, path, 0.0, 0.0, 0, time.perf_counter() - t0, "steering-lattice", stats)
+        return PlanResult(
+            status, path, 0.0, 0.0, 0, time.perf_counter() - t0, "steering-lattice", stats
+        )
 
     ws = _workspace(grid, nbins)
     tag = ws.next_tag()
@@ -591,14 +615,47 @@ def plan_steering_lattice(
 
     def step(todo: int) -> bool:
         heap[:] = lattice_search(
-            cost, sx, sy, delta, off_i, off_j, step_min, dir_bin, nbins, succ, succ_n, turn_cost,
-            goal_ok, gx, gy, goal_tol, hscale, w, int(use_field), fa, fbc, fbm, theta, penalty_cells,
-            ws.g, ws.li, ws.lj, ws.bdir, ws.parent, ws.stamp, tag,
-            *heap, state, fstate, todo,
+            cost,
+            sx,
+            sy,
+            delta,
+            off_i,
+            off_j,
+            step_min,
+            dir_bin,
+            nbins,
+            succ,
+            succ_n,
+            turn_cost,
+            goal_ok,
+            gx,
+            gy,
+            goal_tol,
+            hscale,
+            w,
+            int(use_field),
+            fa,
+            fbc,
+            fbm,
+            theta,
+            penalty_cells,
+            ws.g,
+            ws.li,
+            ws.lj,
+            ws.bdir,
+            ws.parent,
+            ws.stamp,
+            tag,
+            *heap,
+            state,
+            fstate,
+            todo,
         )
         return state[3] == LIMIT
 
-    limit_hit = run_chunked(step, lambda: int(state[1]), opts.max_expansions, opts.max_time_s, t0, min_chunk=256)
+    limit_hit = run_chunked(
+        step, lambda: int(state[1]), opts.max_expansions, opts.max_time_s, t0, min_chunk=256
+    )
     keys, ties, items = heap
     ws.heap = (keys, ties, items)
     expansions = int(state[1])
@@ -607,11 +664,22 @@ def plan_steering_lattice(
         stats["reason"] = (
             f"every reachable (cell, heading) state ({expansions}) was expanded without a step that "
             f"lands within {goal_tol:g} cells of the goal"
-            + ("" if goal_heading is None else f" heading within {opts.goal_heading_tolerance_deg:g} deg of goal_heading")
+            + (
+                ""
+                if goal_heading is None
+                else f" heading within {opts.goal_heading_tolerance_deg:g} deg of goal_heading"
+            )
             + f" while turning at most {lim_deg:g} deg per step"
         )
         return PlanResult(
-            Status.NO_PATH, None, math.inf, math.inf, expansions, time.perf_counter() - t0, "steering-lattice", stats
+            Status.NO_PATH,
+            None,
+            math.inf,
+            math.inf,
+            expansions,
+            time.perf_counter() - t0,
+            "steering-lattice",
+            stats,
         )
     if code == FOUND:
         node = int(state[4])
@@ -645,5 +713,12 @@ def plan_steering_lattice(
         status = Status.TIMEOUT
         stats["limit"] = limit_hit
     return PlanResult(
-        status, path, line_cost, path.length, expansions, time.perf_counter() - t0, "steering-lattice", stats
+        status,
+        path,
+        line_cost,
+        path.length,
+        expansions,
+        time.perf_counter() - t0,
+        "steering-lattice",
+        stats,
     )

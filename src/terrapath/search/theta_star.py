@@ -56,7 +56,6 @@ __all__ = [
 ]
 
 
-
 @dataclass(frozen=True)
 class ThetaStarOptions:
     """Options of ``method="theta-star"``.
@@ -125,12 +124,14 @@ def endpoint_in_cells(grid: GridMap, value: Any, what: str) -> tuple[float, floa
     if not grid.lethal[cy, cx]:
         return x, y, cx, cy
     fx, fy = math.floor(x), math.floor(y)
-    for iy in ((fy - 1, fy) if fy == y else (fy,)):
-        for ix in ((fx - 1, fx) if fx == x else (fx,)):
+    for iy in (fy - 1, fy) if fy == y else (fy,):
+        for ix in (fx - 1, fx) if fx == x else (fx,):
             if 0 <= ix < grid.nx and 0 <= iy < grid.ny and not grid.lethal[iy, ix]:
                 return x, y, ix, iy
     err = StartBlocked if what == "start" else GoalBlocked
-    raise err(f"{what}: ({xy[0]:g}, {xy[1]:g}) m lies in lethal cell (ix={cx}, iy={cy}) and touches no free cell")
+    raise err(
+        f"{what}: ({xy[0]:g}, {xy[1]:g}) m lies in lethal cell (ix={cx}, iy={cy}) and touches no free cell"
+    )
 
 
 def _corner_range(v: float, hi: int) -> tuple[int, int]:
@@ -144,7 +145,21 @@ def _corner_range(v: float, hi: int) -> tuple[int, int]:
 class _Workspace(StampedWorkspace):
     """Padded cell costs of one map and the per-query node buffers, reused between queries."""
 
-    __slots__ = ("NC", "W", "Wc", "bg", "bpar", "flag", "g", "grid", "heap", "parent", "pc", "stamp", "tag")
+    __slots__ = (
+        "NC",
+        "W",
+        "Wc",
+        "bg",
+        "bpar",
+        "flag",
+        "g",
+        "grid",
+        "heap",
+        "parent",
+        "pc",
+        "stamp",
+        "tag",
+    )
 
     def __init__(self, grid: GridMap) -> None:
         ny, nx = grid.shape
@@ -154,7 +169,9 @@ class _Workspace(StampedWorkspace):
         self.NC = self.Wc * (ny + 3)
         n = self.NC + 2
         if n >= 2**31 - 1:
-            raise InvalidMap(f"cost: shape {grid.shape} has too many corners for Theta* (max 2**31 - 3 padded)")
+            raise InvalidMap(
+                f"cost: shape {grid.shape} has too many corners for Theta* (max 2**31 - 3 padded)"
+            )
         pc = np.full((ny + 2, nx + 2), np.inf)
         pc[1:-1, 1:-1] = grid.cost
         self.pc = pc.reshape(-1)
@@ -168,7 +185,9 @@ class _Workspace(StampedWorkspace):
         self.heap = heap_new(4096)
         self.tag = 0
 
-    def node_xy(self, nodes: np.ndarray, s_xy: tuple[float, float], g_xy: tuple[float, float]) -> np.ndarray:
+    def node_xy(
+        self, nodes: np.ndarray, s_xy: tuple[float, float], g_xy: tuple[float, float]
+    ) -> np.ndarray:
         """Cell-unit coordinates ``(N, 2)`` of nodes (corners, S = NC, G = NC + 1)."""
         nodes = np.asarray(nodes, dtype=np.int64)
         r, c = np.divmod(nodes, self.Wc)
@@ -187,7 +206,9 @@ def _workspace(grid: GridMap) -> _Workspace:
 
 
 # ---------------------------------------------------------------------------- adapters
-def _plan(grid: GridMap, start: Any, goal: Any, opts: ThetaStarOptions, heading: float, lazy: bool) -> PlanResult:
+def _plan(
+    grid: GridMap, start: Any, goal: Any, opts: ThetaStarOptions, heading: float, lazy: bool
+) -> PlanResult:
     t0 = time.perf_counter()
     method = "lazy-theta-star" if lazy else "theta-star"
     if not isinstance(grid, GridMap):
@@ -196,7 +217,15 @@ def _plan(grid: GridMap, start: Any, goal: Any, opts: ThetaStarOptions, heading:
     gx, gy, _, _ = endpoint_in_cells(grid, goal, "goal")
     ws = _workspace(grid)
     ny, nx = grid.shape
-    box = np.array([*_corner_range(gx, nx), *_corner_range(gy, ny), *_corner_range(sx, nx), *_corner_range(sy, ny)], dtype=np.int64)
+    box = np.array(
+        [
+            *_corner_range(gx, nx),
+            *_corner_range(gy, ny),
+            *_corner_range(sx, nx),
+            *_corner_range(sy, ny),
+        ],
+        dtype=np.int64,
+    )
     w = opts.heuristic_weight
     cmin = grid.min_cost
     hscale = w * cmin
@@ -214,9 +243,29 @@ def _plan(grid: GridMap, start: Any, goal: Any, opts: ThetaStarOptions, heading:
 
     def step(todo: int) -> bool:
         heap[:] = theta_search(
-            grid.cost, ws.pc, ws.W, ws.Wc, sx, sy, gx, gy, box, hscale, cmin, lazy,
-            ws.g, ws.parent, ws.stamp, ws.flag, ws.bg, ws.bpar, tag,
-            *heap, state, fstate, todo,
+            grid.cost,
+            ws.pc,
+            ws.W,
+            ws.Wc,
+            sx,
+            sy,
+            gx,
+            gy,
+            box,
+            hscale,
+            cmin,
+            lazy,
+            ws.g,
+            ws.parent,
+            ws.stamp,
+            ws.flag,
+            ws.bg,
+            ws.bpar,
+            tag,
+            *heap,
+            state,
+            fstate,
+            todo,
         )
         return state[3] == LIMIT
 
@@ -234,7 +283,16 @@ def _plan(grid: GridMap, start: Any, goal: Any, opts: ThetaStarOptions, heading:
     if lazy:
         stats["requeued"] = int(state[5])
     if code == EXHAUSTED:
-        return PlanResult(Status.NO_PATH, None, math.inf, math.inf, expansions, time.perf_counter() - t0, method, stats)
+        return PlanResult(
+            Status.NO_PATH,
+            None,
+            math.inf,
+            math.inf,
+            expansions,
+            time.perf_counter() - t0,
+            method,
+            stats,
+        )
     node = int(state[2])
     nodes = extract_path(ws.parent, node)
     cells = ws.node_xy(nodes, (sx, sy), (gx, gy))
@@ -257,7 +315,9 @@ def _plan(grid: GridMap, start: Any, goal: Any, opts: ThetaStarOptions, heading:
             "this is a bug in terrapath, please report it"
         )
     path = Path.from_xy(xy, start_yaw=heading)
-    return PlanResult(status, path, cost, path.length, expansions, time.perf_counter() - t0, method, stats)
+    return PlanResult(
+        status, path, cost, path.length, expansions, time.perf_counter() - t0, method, stats
+    )
 
 
 def plan_theta_star(
@@ -328,5 +388,7 @@ def plan_lazy_theta_star(
     """
     opts = options if options is not None else LazyThetaStarOptions()
     if not isinstance(opts, ThetaStarOptions):
-        raise InvalidParameter(f"options: must be a LazyThetaStarOptions, got {type(opts).__name__}")
+        raise InvalidParameter(
+            f"options: must be a LazyThetaStarOptions, got {type(opts).__name__}"
+        )
     return _plan(grid, start, goal, opts, heading, lazy=True)

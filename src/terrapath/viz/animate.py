@@ -72,20 +72,41 @@ def plot_drive(log: Any, scenario: Any, ax: Any = None, *, title: str | None = N
     known = _known_at(scenario, log, np.inf)
     plot_map(grid.with_cost(known), ax=ax, terrain=None, colorbar=False)
     true_l = np.asarray(log.true_grid.lethal)
-    ax.imshow(_overlay(np.isinf(known), true_l), origin="lower", extent=grid.extent, interpolation="nearest")
+    ax.imshow(
+        _overlay(np.isinf(known), true_l),
+        origin="lower",
+        extent=grid.extent,
+        interpolation="nearest",
+    )
     for i, (_, xy) in enumerate(log.paths):
         xy = np.asarray(xy)
         last = i == len(log.paths) - 1
-        ax.plot(xy[:, 0], xy[:, 1], color="#1f77b4" if last else "#7f7f7f", lw=1.0 if last else 0.6,
-                alpha=1.0 if last else 0.6, label="last path" if last else ("earlier paths" if i == 0 else None))
+        ax.plot(
+            xy[:, 0],
+            xy[:, 1],
+            color="#1f77b4" if last else "#7f7f7f",
+            lw=1.0 if last else 0.6,
+            alpha=1.0 if last else 0.6,
+            label="last path" if last else ("earlier paths" if i == 0 else None),
+        )
     p = log.poses
     ax.plot(p[:, 0], p[:, 1], color="#ff7f0e", lw=1.8, label="driven")
     if log.replans:
         idx = np.searchsorted(log.times, [r.time for r in log.replans]).clip(0, len(p) - 1)
-        ax.plot(p[idx, 0], p[idx, 1], "o", ms=5, mfc="none", mec="#d62728", label=f"re-plans ({len(log.replans)})")
+        ax.plot(
+            p[idx, 0],
+            p[idx, 1],
+            "o",
+            ms=5,
+            mfc="none",
+            mec="#d62728",
+            label=f"re-plans ({len(log.replans)})",
+        )
     ax.plot(*scenario.start, "o", color="#1060d0", ms=8, mec="white", label="start")
     ax.plot(*scenario.goal, "*", color="#d01010", ms=13, mec="white", label="goal")
-    ax.set_title(title or f"{log.scenario}: {log.replanner}, {log.outcome} in {log.drive_time_s:.1f} s")
+    ax.set_title(
+        title or f"{log.scenario}: {log.replanner}, {log.outcome} in {log.drive_time_s:.1f} s"
+    )
     ax.legend(loc="lower right", fontsize=7, framealpha=0.85)
     return ax
 
@@ -139,10 +160,14 @@ def animate_drive(
         writer: Any = _BlitPillowWriter(fps=fps)
     elif ext == ".mp4":
         if shutil.which("ffmpeg") is None:
-            raise InvalidParameter(f"path: {str(out)!r}: writing .mp4 needs ffmpeg on the PATH; use a .gif file")
+            raise InvalidParameter(
+                f"path: {str(out)!r}: writing .mp4 needs ffmpeg on the PATH; use a .gif file"
+            )
         writer = animation.FFMpegWriter(fps=fps)
     else:
-        raise InvalidParameter(f"path: extension {ext or '(none)'!r} of {str(out)!r} is not supported; expected .gif or .mp4")
+        raise InvalidParameter(
+            f"path: extension {ext or '(none)'!r} of {str(out)!r} is not supported; expected .gif or .mp4"
+        )
     if not isinstance(fps, int) or fps < 1:
         raise InvalidParameter(f"fps: must be an integer >= 1, got {fps!r}")
     if sensor is None:
@@ -169,7 +194,12 @@ def animate_drive(
         a = o[..., 3:4]
         return base * (1.0 - a) + o[..., :3] * a
 
-    ov = ax.imshow(frame_image(grid.lethal, grid.lethal), origin="lower", extent=grid.extent, interpolation="nearest")
+    ov = ax.imshow(
+        frame_image(grid.lethal, grid.lethal),
+        origin="lower",
+        extent=grid.extent,
+        interpolation="nearest",
+    )
     ax.set_xlabel("x (m, east)")
     ax.set_ylabel("y (m, north)")
     ax.set_aspect("equal")
@@ -202,8 +232,10 @@ def animate_drive(
         body.set_data(c[:, 0], c[:, 1])
         cz = cone.cone_outline(pose)
         cone_line.set_data(cz[:, 0], cz[:, 1])
-        title.set_text(f"{log.replanner}: t = {t:5.1f} s, v = {log.speeds[i]:.2f} m/s, "
-                       f"{sum(r.time <= t for r in log.replans)} re-plans")
+        title.set_text(
+            f"{log.replanner}: t = {t:5.1f} s, v = {log.speeds[i]:.2f} m/s, "
+            f"{sum(r.time <= t for r in log.replans)} re-plans"
+        )
         return ov, old_line, cur_line, trail, cone_line, body, title
 
     fig.tight_layout(rect=(0.0, 0.0, 1.0, 0.97))

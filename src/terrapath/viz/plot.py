@@ -71,7 +71,13 @@ def plot_map(
     if vmax <= vmin:
         vmax = vmin + 1.0
     im = ax.imshow(
-        shade, origin="lower", extent=grid.extent, cmap=cmap, vmin=vmin, vmax=vmax, interpolation="nearest"
+        shade,
+        origin="lower",
+        extent=grid.extent,
+        cmap=cmap,
+        vmin=vmin,
+        vmax=vmax,
+        interpolation="nearest",
     )
     if lethal.any():
         ax.imshow(
@@ -120,30 +126,66 @@ def plot_paths(
         xy = np.asarray(getattr(p, "xy", p), dtype=float)
         ax.plot(xy[:, 0], xy[:, 1], linewidth=linewidth, label=label)
     if start is not None:
-        ax.plot(*np.asarray(start, dtype=float)[:2], marker="o", color="#1060d0", markersize=8, linestyle="none",
-                label="start", markeredgecolor="white")
+        ax.plot(
+            *np.asarray(start, dtype=float)[:2],
+            marker="o",
+            color="#1060d0",
+            markersize=8,
+            linestyle="none",
+            label="start",
+            markeredgecolor="white",
+        )
     if goal is not None:
-        ax.plot(*np.asarray(goal, dtype=float)[:2], marker="*", color="#d01010", markersize=13, linestyle="none",
-                label="goal", markeredgecolor="white")
+        ax.plot(
+            *np.asarray(goal, dtype=float)[:2],
+            marker="*",
+            color="#d01010",
+            markersize=13,
+            linestyle="none",
+            label="goal",
+            markeredgecolor="white",
+        )
     if legend:
         ax.legend(loc="best", fontsize=8, framealpha=0.85)
     return ax
 
 
-def plot_expanded(points: Any, ax: Any = None, *, color: str = "#3070c0", label: str = "expanded") -> Any:
+def plot_expanded(
+    points: Any, ax: Any = None, *, color: str = "#3070c0", label: str = "expanded"
+) -> Any:
     """Mark a search's expanded nodes (world metres, shape (K, 2)), e.g. ``res.stats["expanded_xy"]``.
 
     Plan with ``record_expanded=True`` (``method="astar"``) to get them; for teaching and debugging.
     """
     ax = _axes(ax)
     p = np.asarray(points, dtype=float).reshape(-1, 2)
-    ax.scatter(p[:, 0], p[:, 1], s=2.0, marker="s", color=color, alpha=0.35, linewidths=0, label=f"{label} ({len(p)})")
+    ax.scatter(
+        p[:, 0],
+        p[:, 1],
+        s=2.0,
+        marker="s",
+        color=color,
+        alpha=0.35,
+        linewidths=0,
+        label=f"{label} ({len(p)})",
+    )
     return ax
 
 
-def plot_scenario(scenario: Any, paths: Mapping[str, Any] | None = None, ax: Any = None, *, title: str | None = None) -> Any:
+def plot_scenario(
+    scenario: Any,
+    paths: Mapping[str, Any] | None = None,
+    ax: Any = None,
+    *,
+    title: str | None = None,
+) -> Any:
     """Map, obstacle fields, start (with heading arrow), goal and optional paths of a scenario."""
-    ax = plot_map(scenario.grid, ax=ax, terrain=getattr(scenario, "terrain", None), title=title or scenario.name)
+    ax = plot_map(
+        scenario.grid,
+        ax=ax,
+        terrain=getattr(scenario, "terrain", None),
+        title=title or scenario.name,
+    )
     sx, sy = scenario.start
     arrow = 0.05 * max(scenario.grid.size_m)
     ax.annotate(

@@ -40,11 +40,24 @@ def _stats(xs: Sequence[float]) -> tuple[float, float, float]:
 
 def _ok(row: Mapping[str, Any], metric: str) -> bool:
     v = row.get(metric)
-    return row.get("status") == "ok" and isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+    return (
+        row.get("status") == "ok"
+        and isinstance(v, (int, float))
+        and not isinstance(v, bool)
+        and math.isfinite(v)
+    )
 
 
-def plot_metric(rows: Sequence[Mapping[str, Any]], metric: str, x: str | None = None, by: str = "method",
-                ax: Any = None, *, title: str | None = None, logy: bool | None = None) -> Any:
+def plot_metric(
+    rows: Sequence[Mapping[str, Any]],
+    metric: str,
+    x: str | None = None,
+    by: str = "method",
+    ax: Any = None,
+    *,
+    title: str | None = None,
+    logy: bool | None = None,
+) -> Any:
     """Draw ``metric`` against parameter ``x`` (median line, IQR band), one line per ``by`` value.
 
     Parameters
@@ -72,7 +85,9 @@ def plot_metric(rows: Sequence[Mapping[str, Any]], metric: str, x: str | None = 
     for r in rows:
         if not _ok(r, metric):
             continue
-        groups.setdefault(r.get(by), {}).setdefault(r.get(x) if x is not None else 0, []).append(float(r[metric]))
+        groups.setdefault(r.get(by), {}).setdefault(r.get(x) if x is not None else 0, []).append(
+            float(r[metric])
+        )
     medians = []
     if x is None:
         names = list(groups)
@@ -91,8 +106,14 @@ def plot_metric(rows: Sequence[Mapping[str, Any]], metric: str, x: str | None = 
             st = [_stats(series[v]) for v in xs]
             med = [s[0] for s in st]
             (line,) = ax.plot(pos, med, marker="o", ms=3, label=str(name))
-            ax.fill_between(pos, [s[1] for s in st], [s[2] for s in st], color=line.get_color(), alpha=0.2,
-                            linewidth=0)
+            ax.fill_between(
+                pos,
+                [s[1] for s in st],
+                [s[2] for s in st],
+                color=line.get_color(),
+                alpha=0.2,
+                linewidth=0,
+            )
             if not numeric:
                 ax.set_xticks(pos)
                 ax.set_xticklabels([str(v) for v in xs])
@@ -102,7 +123,11 @@ def plot_metric(rows: Sequence[Mapping[str, Any]], metric: str, x: str | None = 
             ax.legend(title=by, fontsize=8)
     positive = [m for m in medians if m > 0]
     if logy is None:
-        logy = bool(positive) and len(positive) == len(medians) and max(positive) / min(positive) > 100.0
+        logy = (
+            bool(positive)
+            and len(positive) == len(medians)
+            and max(positive) / min(positive) > 100.0
+        )
     if logy:
         ax.set_yscale("log")
     ax.set_ylabel(_LABELS.get(metric, metric))
@@ -112,8 +137,16 @@ def plot_metric(rows: Sequence[Mapping[str, Any]], metric: str, x: str | None = 
     return ax
 
 
-def save_sweep_plots(rows: Sequence[Mapping[str, Any]], out_dir: str | os.PathLike[str], *, x: str | None,
-                     metrics: Sequence[str], by: str = "method", name: str = "sweep", dpi: int = 120) -> list[FsPath]:
+def save_sweep_plots(
+    rows: Sequence[Mapping[str, Any]],
+    out_dir: str | os.PathLike[str],
+    *,
+    x: str | None,
+    metrics: Sequence[str],
+    by: str = "method",
+    name: str = "sweep",
+    dpi: int = 120,
+) -> list[FsPath]:
     """One PNG per metric (``<out_dir>/<metric>.png``), each written atomically.
 
     The figure is saved to a temporary file in the same folder and moved into place with
