@@ -79,9 +79,9 @@ def test_open_field_matches_exact_curve(model):
             space = ob.DubinsStateSpace(R) if model == "dubins" else ob.ReedsSheppStateSpace(R)
             a, b = space.allocState(), space.allocState()
             a.setXY(*s[:2])
-            a.setYaw(s[2])  # noqa: E702
+            a.setYaw(s[2])
             b.setXY(*g[:2])
-            b.setYaw(g[2])  # noqa: E702
+            b.setYaw(g[2])
             assert space.distance(a, b) == pytest.approx(d, rel=1e-9)
         curve = res.stats["curve_length_m"]
         assert curve >= d * (1 - 1e-9)  # shorter than the optimum would break the steering limit
