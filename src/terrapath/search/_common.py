@@ -1,21 +1,151 @@
-"""Shared adapter steps: validate endpoints and snap them to cells, time a query."""
+"""What every adapter shares: the :class:`Adapter` protocol, the :class:`Query` that times a query
+and builds its :class:`PlanResult`, endpoint checks, the chunked kernel driver and per-map buffers.
+"""
 
 from __future__ import annotations
 
 import math
 import time
 from collections.abc import Callable
-from typing import Any
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Generic, Protocol, TypeVar
 
 import numpy as np
 
 from ..errors import GoalBlocked, InvalidParameter, StartBlocked
 from ..maps.grid import GridMap
+from ..path.path import Path
+from ..types import PointLike
+from .result import PlanResult, Status
 
-__all__ = ["StampedWorkspace", "WorkspaceCache", "check_point", "run_chunked", "snap_endpoints"]
+if TYPE_CHECKING:
+    from ..motion.vehicle import Vehicle
+
+__all__ = [
+    "Adapter",
+    "Query",
+    "StampedWorkspace",
+    "WorkspaceCache",
+    "check_point",
+    "run_chunked",
+    "snap_endpoints",
+]
 
 #: "No limit" for the expansion counters of the kernels (an int64 they never reach).
 _UNLIMITED = 1 << 62
+
+
+class Adapter(Protocol):
+    """What every method's adapter is: ``tp.plan`` calls it after validating its arguments.
+
+    ``plan`` has already checked ``grid`` (a :class:`GridMap`), built ``options`` (an instance of
+    the method's options class), and turned ``heading`` / ``goal_heading`` into finite floats (or
+    ``None``); an adapter does not check them again. It checks its own endpoints (each method
+    places them differently: snapped to a cell, on the corner lattice, or as a pose) and returns a
+    :class:`PlanResult` built through a :class:`Query`. Adapters called directly (not through
+    ``plan``) accept ``options=None`` for the defaults.
+    """
+
+    def __call__(
+        self,
+        grid: GridMap,
+        start: PointLike,
+        goal: PointLike,
+        options: Any = None,
+        *,
+        heading: float = 0.0,
+        goal_heading: float | None = None,
+        vehicle: Vehicle | None = None,
+    ) -> PlanResult: ...
+
+
+OptionsT = TypeVar("OptionsT")
+
+
+@dataclass
+class Query(Generic[OptionsT]):
+    """One planning query: its method, map, options, clock and the results it can end in.
+
+    Every adapter begins with :meth:`begin` (the options default and type check, the clock) and
+    ends with one of :meth:`no_path`, :meth:`found` (a path: ``EXACT``, ``APPROXIMATE`` or a
+    ``TIMEOUT`` with a partial path) or :meth:`timeout` (a limit hit before any path), so that the
+    fields of :class:`PlanResult` are filled in one place. ``stats`` collects the method's extras
+    as the query runs.
+
+    >>> import numpy as np
+    >>> from terrapath.maps.grid import GridMap
+    >>> q = Query.begin("astar", GridMap(np.ones((2, 2))), None, dict)
+    >>> r = q.no_path(0, reason="walled in")
+    >>> r.status.value, r.cost, r.stats["reason"]
+    ('no_path', inf, 'walled in')
+    """
+
+    method: str
+    grid: GridMap
+    options: OptionsT
+    t0: float
+    stats: dict[str, Any] = field(default_factory=dict)
+
+    @classmethod
+    def begin(
+        cls, method: str, grid: GridMap, options: OptionsT | None, options_cls: type[OptionsT]
+    ) -> Query[OptionsT]:
+        """Start the clock; ``options`` defaults to ``options_cls()`` and must be one."""
+        t0 = time.perf_counter()
+        opts = options if options is not None else options_cls()
+        if not isinstance(opts, options_cls):
+            raise InvalidParameter(
+                f"options: must be a {options_cls.__name__}, got {type(opts).__name__}"
+            )
+        return cls(method, grid, opts, t0)
+
+    def elapsed_s(self) -> float:
+        """Seconds since :meth:`begin`."""
+        return time.perf_counter() - self.t0
+
+    def no_path(self, expansions: int, **stats: Any) -> PlanResult:
+        """``NO_PATH``: the search proved the goal unreachable."""
+        return self._empty(Status.NO_PATH, expansions, stats)
+
+    def timeout(self, expansions: int, limit: str | None, **stats: Any) -> PlanResult:
+        """``TIMEOUT`` with no path at all (``limit`` names the limit that stopped the search)."""
+        return self._empty(Status.TIMEOUT, expansions, {"limit": limit, **stats})
+
+    def found(
+        self,
+        status: Status,
+        path: Path,
+        cost: float,
+        expansions: int,
+        *,
+        length: float | None = None,
+        **stats: Any,
+    ) -> PlanResult:
+        """A path: ``cost`` is its exact line integral; ``length`` defaults to ``path.length``."""
+        self.stats.update(stats)
+        return PlanResult(
+            status,
+            path,
+            float(cost),
+            path.length if length is None else float(length),
+            int(expansions),
+            self.elapsed_s(),
+            self.method,
+            self.stats,
+        )
+
+    def _empty(self, status: Status, expansions: int, stats: dict[str, Any]) -> PlanResult:
+        self.stats.update(stats)
+        return PlanResult(
+            status,
+            None,
+            math.inf,
+            math.inf,
+            int(expansions),
+            self.elapsed_s(),
+            self.method,
+            self.stats,
+        )
 
 
 def check_point(value: Any, what: str) -> tuple[float, float]:

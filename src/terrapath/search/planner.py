@@ -1,19 +1,25 @@
-"""``tp.plan``: one entry point that dispatches to each method's adapter.
+"""``tp.plan``: validate the query once, then call the method's adapter from the registry.
 
-Each method registers ``(module, function, options class)``; modules are imported on first use so
-that ``import terrapath`` stays light. An adapter has the signature
-``fn(grid, start, goal, options, *, heading, goal_heading, vehicle) -> PlanResult``.
+The methods and their capabilities live in :mod:`terrapath.search.registry`; an adapter follows
+the :class:`~terrapath.search._common.Adapter` protocol and may assume that ``plan`` has checked
+the map, built its options and made the headings finite floats.
 """
 
 from __future__ import annotations
 
-import importlib
 import math
 from typing import Any
 
 from ..config import options_from
 from ..errors import InvalidParameter
 from ..maps.grid import GridMap
+from .registry import (
+    BODY_CHECKING_METHODS,
+    CAR_LIKE_METHODS,
+    METHODS,
+    available_methods,
+    get_method,
+)
 from .result import PlanResult
 
 __all__ = [
@@ -26,44 +32,10 @@ __all__ = [
     "plan_scenario",
 ]
 
-#: method name -> (module, adapter function, options dataclass)
-METHODS: dict[str, tuple[str, str, str]] = {
-    "astar": ("terrapath.search.astar", "plan_astar", "AStarOptions"),
-    "field-dstar": ("terrapath.search.field_dstar", "plan_field_dstar", "FieldDStarOptions"),
-    "astar-smooth": ("terrapath.search.smoothing", "plan_astar_smooth", "AStarSmoothOptions"),
-    "theta-star": ("terrapath.search.theta_star", "plan_theta_star", "ThetaStarOptions"),
-    "lazy-theta-star": (
-        "terrapath.search.theta_star",
-        "plan_lazy_theta_star",
-        "LazyThetaStarOptions",
-    ),
-    "steering-lattice": (
-        "terrapath.search.steering_lattice",
-        "plan_steering_lattice",
-        "SteeringLatticeOptions",
-    ),
-    "hybrid-astar": ("terrapath.search.hybrid_astar", "plan_hybrid_astar", "HybridAStarOptions"),
-}
-
-
-def available_methods() -> list[str]:
-    """Names accepted by ``plan(method=...)``."""
-    return list(METHODS)
-
-
-def _resolve(method: str) -> tuple[Any, type]:
-    if not isinstance(method, str) or method not in METHODS:
-        raise InvalidParameter(
-            f"method: unknown method {method!r}; expected one of {', '.join(METHODS)}"
-        )
-    mod_name, fn_name, opt_name = METHODS[method]
-    mod = importlib.import_module(mod_name)
-    return getattr(mod, fn_name), getattr(mod, opt_name)
-
 
 def method_options(method: str) -> type:
     """The frozen options dataclass of ``method``."""
-    return _resolve(method)[1]
+    return get_method(method).options_class()
 
 
 def plan(
@@ -118,7 +90,7 @@ def plan(
     """
     if not isinstance(grid, GridMap):
         raise InvalidParameter(f"grid: must be a terrapath.GridMap, got {type(grid).__name__}")
-    fn, opt_cls = _resolve(method)
+    fn, opt_cls = get_method(method).load()
     opts = options_from(opt_cls, options, f"plan(method={method!r})", **kwargs)
     try:
         h = float(heading)
@@ -139,13 +111,6 @@ def plan(
     return fn(grid, start, goal, opts, heading=h, goal_heading=gh, vehicle=vehicle)
 
 
-#: Methods that plan for the vehicle's heading and steering limit (they take the start heading).
-CAR_LIKE_METHODS = frozenset({"steering-lattice", "hybrid-astar"})
-#: Methods that check the vehicle's whole body at every pose; every other method treats the
-#: vehicle as a point and plans on the map inflated by its inscribed radius.
-BODY_CHECKING_METHODS = frozenset({"hybrid-astar"})
-
-
 def plan_scenario(scenario: Any, method: str | None = None, **options: Any) -> PlanResult:
     """Plan a :class:`~terrapath.Scenario` with its own start, goal, headings and vehicle.
 
@@ -160,11 +125,8 @@ def plan_scenario(scenario: Any, method: str | None = None, **options: Any) -> P
     name = method or planner.method
     opts = dict(planner.options) if name == planner.method else {}
     opts.update(options)
-    grid = (
-        scenario.grid
-        if name in BODY_CHECKING_METHODS
-        else scenario.grid.inflate_for(scenario.vehicle)
-    )
+    body = get_method(name).checks_body
+    grid = scenario.grid if body else scenario.grid.inflate_for(scenario.vehicle)
     return plan(
         grid,
         scenario.start,

@@ -1,0 +1,205 @@
+"""The method registry: one typed record per planning method, read by everything that lists them.
+
+``tp.plan``, the CLI's ``--method`` choices, ``compare``, the sweeps, ``tune`` and the drive's
+re-planners all read :data:`METHODS`; nothing else keeps a list of method names or capabilities.
+Adding a method is one adapter module and one :class:`Method` record here (docs/architecture.md).
+
+Imports stay lazy: a record holds a *loader*, a small function that imports the adapter module on
+first use, so ``import terrapath`` does not import numba kernels. The loaders name the adapter and
+its options class in ordinary ``from ... import`` statements, so a type checker and "go to
+definition" follow a method from this table to its code.
+
+>>> from terrapath.search.registry import METHODS, get_method
+>>> get_method("hybrid-astar").checks_body, get_method("astar").incremental
+(True, 'astar')
+>>> [m.name for m in METHODS.values() if m.takes_heading]
+['steering-lattice', 'hybrid-astar']
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Literal
+
+from ..errors import InvalidParameter
+
+if TYPE_CHECKING:
+    from ._common import Adapter
+
+__all__ = [
+    "BODY_CHECKING_METHODS",
+    "CAR_LIKE_METHODS",
+    "INCREMENTAL_METHODS",
+    "METHODS",
+    "OBJECTIVES",
+    "Method",
+    "available_methods",
+    "get_method",
+]
+
+#: What a method can minimise. Every method minimises ``"cost"`` (the line integral of cell cost,
+#: docs/conventions.md); a later objective (drive time) is added per method as it learns it.
+Objective = Literal["cost"]
+OBJECTIVES: tuple[str, ...] = ("cost",)
+
+#: Which incremental planner (``tp.IncrementalPlanner(method=...)``) repairs a method's plans:
+#: ``"astar"`` is D* Lite, ``"field-dstar"`` incremental Field D*; ``None``: none of its own.
+Incremental = Literal["astar", "field-dstar"]
+
+
+@dataclass(frozen=True)
+class Method:
+    """One planning method and what it can do (the capability flags of OMPL's planners).
+
+    Attributes
+    ----------
+    name : str
+        The public name, ``plan(method=name)``.
+    summary : str
+        One line for ``--help`` and the README.
+    load : callable
+        ``load() -> (adapter, options class)``; imports the adapter module on first call.
+    takes_heading : bool
+        Plans for the start heading and the steering limit (car-like).
+    checks_body : bool
+        Checks the vehicle's whole footprint at every pose; every other method plans for a point
+        on the map inflated by the vehicle's inscribed radius.
+    incremental : {"astar", "field-dstar"} or None
+        The incremental planner that repairs this method's plans, if it has one.
+    objectives : tuple of str
+        The objectives the method minimises (see :data:`OBJECTIVES`).
+    """
+
+    name: str
+    summary: str
+    load: Callable[[], tuple[Adapter, type]]
+    takes_heading: bool = False
+    checks_body: bool = False
+    incremental: Incremental | None = None
+    objectives: tuple[Objective, ...] = ("cost",)
+
+    def adapter(self) -> Adapter:
+        """The adapter function (imports its module on first use)."""
+        return self.load()[0]
+
+    def options_class(self) -> type:
+        """The method's frozen options dataclass."""
+        return self.load()[1]
+
+
+# Each loader imports one adapter module; the import is cached by Python after the first call.
+def _astar() -> tuple[Adapter, type]:
+    from .astar import AStarOptions, plan_astar
+
+    return plan_astar, AStarOptions
+
+
+def _field_dstar() -> tuple[Adapter, type]:
+    from .field_dstar import FieldDStarOptions, plan_field_dstar
+
+    return plan_field_dstar, FieldDStarOptions
+
+
+def _astar_smooth() -> tuple[Adapter, type]:
+    from .smoothing import AStarSmoothOptions, plan_astar_smooth
+
+    return plan_astar_smooth, AStarSmoothOptions
+
+
+def _theta_star() -> tuple[Adapter, type]:
+    from .theta_star import ThetaStarOptions, plan_theta_star
+
+    return plan_theta_star, ThetaStarOptions
+
+
+def _lazy_theta_star() -> tuple[Adapter, type]:
+    from .theta_star import LazyThetaStarOptions, plan_lazy_theta_star
+
+    return plan_lazy_theta_star, LazyThetaStarOptions
+
+
+def _steering_lattice() -> tuple[Adapter, type]:
+    from .steering_lattice import SteeringLatticeOptions, plan_steering_lattice
+
+    return plan_steering_lattice, SteeringLatticeOptions
+
+
+def _hybrid_astar() -> tuple[Adapter, type]:
+    from .hybrid_astar import HybridAStarOptions, plan_hybrid_astar
+
+    return plan_hybrid_astar, HybridAStarOptions
+
+
+_RECORDS = (
+    Method(
+        "astar",
+        "exact 8-connected A* between cell centres (JPS / JPS+ on uniform maps)",
+        _astar,
+        incremental="astar",
+    ),
+    Method(
+        "field-dstar",
+        "Field D*: interpolated costs across cell edges, searched backward from the goal",
+        _field_dstar,
+        incremental="field-dstar",
+    ),
+    Method(
+        "astar-smooth",
+        "A*, then line-of-sight shortcuts that never raise the path's cost",
+        _astar_smooth,
+    ),
+    Method(
+        "theta-star",
+        "Theta*: any-angle search on the cell-corner lattice with exact segment costs",
+        _theta_star,
+    ),
+    Method(
+        "lazy-theta-star",
+        "Lazy Theta*: Theta* that checks line of sight only when a node is expanded",
+        _lazy_theta_star,
+    ),
+    Method(
+        "steering-lattice",
+        "the report's steering-limited interpolated search (heading limit on every step)",
+        _steering_lattice,
+        takes_heading=True,
+    ),
+    Method(
+        "hybrid-astar",
+        "Hybrid A* for the vehicle's whole body, Dubins or Reeds-Shepp, with a smoother",
+        _hybrid_astar,
+        takes_heading=True,
+        checks_body=True,
+    ),
+)
+
+#: method name -> :class:`Method`, in the order the methods are listed everywhere.
+METHODS: dict[str, Method] = {m.name: m for m in _RECORDS}
+
+#: Methods that plan for the vehicle's heading and steering limit (they take the start heading).
+CAR_LIKE_METHODS = frozenset(m.name for m in _RECORDS if m.takes_heading)
+#: Methods that check the vehicle's whole body at every pose; every other method treats the
+#: vehicle as a point and plans on the map inflated by its inscribed radius.
+BODY_CHECKING_METHODS = frozenset(m.name for m in _RECORDS if m.checks_body)
+#: Methods with an incremental planner of their own (``tp.IncrementalPlanner(method=...)``).
+INCREMENTAL_METHODS = tuple(m.name for m in _RECORDS if m.incremental == m.name)
+
+
+def available_methods() -> list[str]:
+    """Names accepted by ``plan(method=...)``.
+
+    >>> available_methods()[:2]
+    ['astar', 'field-dstar']
+    """
+    return list(METHODS)
+
+
+def get_method(name: Any, what: str = "method") -> Method:
+    """The record of ``name``, or :class:`InvalidParameter` naming ``what`` and the choices."""
+    method = METHODS.get(name) if isinstance(name, str) else None
+    if method is None:
+        raise InvalidParameter(
+            f"{what}: unknown method {name!r}; expected one of {', '.join(METHODS)}"
+        )
+    return method
