@@ -24,7 +24,7 @@ Usage::
     python benchmarks/bench_astar.py [--quick] [--queries N] [--repeat K] [--markdown FILE]
 
 ``TERRAPATH_BENCHMARKS`` overrides the Moving AI folder (default ``../shared/benchmarks/movingai``
-beside the checkout).
+beside the checkout: data outside the repository, see docs/conventions.md, Benchmark data).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""On-line drive benchmarks (issue 5): simulation speed and re-plan latency on seed-field.
+"""On-line drive benchmarks: simulation speed and re-plan latency on seed-field.
 
 * Simulation speed: drives of ``seed-field`` (no unknown obstacles) and ``seed-field-hidden``
   (hidden obstacles, a moving animal, obstacle roulette) with the default threaded re-planning

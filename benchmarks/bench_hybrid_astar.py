@@ -1,4 +1,4 @@
-"""Hybrid A* planning time on the two maps of issue 4, with the figures to quote.
+"""Hybrid A* planning time on two maps, with the figures the README quotes.
 
 * ``nav2-384``: 384 x 384 cells at 0.25 m (96 x 96 m, 147k cells, like nav2 Smac's published test
   map, a costmap with a central lethal block), plus a few smaller lethal blocks, uniform cost 1.

@@ -1,6 +1,6 @@
 """Peak memory of one A* query on a large map, measured in a fresh process.
 
-Issue 2's goal: a 4000 x 4000 map plans with a peak RSS under 1 GB. The map is random terrain
+The goal: a 4000 x 4000 map plans with a peak RSS under 1 GB. The map is random terrain
 (cost 1-3 per metre) with about 10 % lethal cells in blobs, start and goal in opposite corners.
 
 Usage: ``python benchmarks/bench_memory.py [--size 4000] [--method astar]``

@@ -1,6 +1,6 @@
 """Wall time of ``terrapath plan seed-field`` in a new process, with the kernel cache warm.
 
-Issue 2's goal: under 2 s for the second run (import + load + plan + write). The first run may
+The goal: under 2 s for the second run (import + load + plan + write). The first run may
 compile the kernels (or load them from the on-disk cache); the next runs are timed.
 
 Usage: ``python benchmarks/bench_startup.py [--runs 5]``

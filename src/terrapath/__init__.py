@@ -48,7 +48,10 @@ _EXPORTS: dict[str, str] = {
     "compare_methods": "terrapath.compare",
     "IncrementalPlanner": "terrapath.search.dstar_lite",
     "DriveLog": "terrapath.drive",
-    "available_methods": "terrapath.search.planner",
+    "available_methods": "terrapath.search.registry",
+    "get_method": "terrapath.search.registry",
+    "Method": "terrapath.search.registry",
+    "METHODS": "terrapath.search.registry",
     "plan": "terrapath.search.planner",
     "PlanResult": "terrapath.search.result",
     "Status": "terrapath.search.result",
@@ -68,7 +71,8 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs
     from .search.dstar_lite import IncrementalPlanner
     from .search.field_dstar import FieldDStarOptions
     from .search.hybrid_astar import HybridAStarOptions
-    from .search.planner import available_methods, plan
+    from .search.planner import plan
+    from .search.registry import METHODS, Method, available_methods, get_method
     from .search.result import PlanResult, Status
     from .search.smoothing import AStarSmoothOptions
     from .search.steering_lattice import SteeringLatticeOptions
@@ -104,6 +108,7 @@ def __dir__() -> list[str]:
 __version__ = "0.1.0"
 
 __all__ = [
+    "METHODS",
     "AStarOptions",
     "AStarSmoothOptions",
     "DriveLog",
@@ -115,6 +120,7 @@ __all__ = [
     "InvalidMap",
     "InvalidParameter",
     "LazyThetaStarOptions",
+    "Method",
     "OutOfBounds",
     "Path",
     "PlanResult",
@@ -130,6 +136,7 @@ __all__ = [
     "available_methods",
     "compare_methods",
     "drive",
+    "get_method",
     "load_map",
     "load_scenario",
     "path_cost",

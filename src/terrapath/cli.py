@@ -21,6 +21,8 @@ from collections.abc import Sequence
 from pathlib import Path as FsPath
 from typing import Any, NoReturn
 
+from .maps.io import registered_suffixes
+
 __all__ = ["main"]
 
 EXIT_OK, EXIT_NO_PATH, EXIT_INVALID = 0, 1, 2
@@ -49,6 +51,10 @@ def _parse_option(text: str) -> tuple[str, Any]:
 
 
 def _build_parser() -> _Parser:
+    # The registry and the drive options import no kernels (the CLI starts fast).
+    from terrapath.drive.options import REPLANNERS
+    from terrapath.search.registry import available_methods
+
     p = _Parser(prog="terrapath", description="Plan drivable paths over terrain-cost maps.")
     p.add_argument("--version", action="store_true", help="print the version and exit")
     sub = p.add_subparsers(dest="command", parser_class=_Parser)
@@ -57,7 +63,9 @@ def _build_parser() -> _Parser:
         sp.add_argument(
             "scenario",
             metavar="SCENARIO",
-            help="built-in scenario name, scenario YAML, or map file (.map, .npy, .npz, ROS .yaml, .tif)",
+            help="built-in scenario name, scenario YAML, or map file ("
+            + ", ".join(registered_suffixes())
+            + "; a .yaml is a scenario unless it is a ROS map_server map)",
         )
         sp.add_argument("--start", nargs=2, type=float, metavar=("X", "Y"), help="start in metres")
         sp.add_argument("--goal", nargs=2, type=float, metavar=("X", "Y"), help="goal in metres")
@@ -67,7 +75,11 @@ def _build_parser() -> _Parser:
 
     sp = sub.add_parser("plan", help="plan one path")
     target_args(sp)
-    sp.add_argument("--method", help="planning method (default: the scenario's, else astar)")
+    sp.add_argument(
+        "--method",
+        help=f"planning method, one of {', '.join(available_methods())} "
+        "(default: the scenario's, else astar)",
+    )
     sp.add_argument(
         "-o",
         "--option",
@@ -90,7 +102,11 @@ def _build_parser() -> _Parser:
 
     sc = sub.add_parser("compare", help="plan with several methods; table and overlay plot")
     target_args(sc)
-    sc.add_argument("--methods", default="all", help="comma-separated methods (default: all)")
+    sc.add_argument(
+        "--methods",
+        default="all",
+        help=f"comma-separated methods of {', '.join(available_methods())} (default: all)",
+    )
     sc.add_argument("--plot", metavar="PNG", help="write all paths overlaid on the map")
     sc.add_argument(
         "--table", choices=("md", "csv"), default="md", help="table format (default md)"
@@ -105,7 +121,7 @@ def _build_parser() -> _Parser:
     sv.add_argument("scenario", metavar="SCENARIO", help="built-in scenario name or scenario YAML")
     sv.add_argument(
         "--replanner",
-        choices=("incremental", "local", "full"),
+        choices=REPLANNERS,
         help="re-planner (default: the scenario's, else incremental)",
     )
     sv.add_argument(
@@ -124,6 +140,15 @@ def _build_parser() -> _Parser:
         default="terrapath-demo",
         help="output folder (default: terrapath-demo)",
     )
+
+    so = sub.add_parser("options", help="list a method's (or component's) options and ranges")
+    so.add_argument(
+        "component",
+        metavar="METHOD",
+        help="a planning method, drive, drive.sensor|roulette|tracker|speed|replan, vehicle, "
+        "field or inflation",
+    )
+    so.add_argument("--markdown", action="store_true", help="print a Markdown table")
 
     from terrapath.experiments.cli import add_sweep_parsers
 
@@ -276,6 +301,30 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_options(args: argparse.Namespace) -> int:
+    from terrapath.config import options_table
+    from terrapath.drive.options import OPTION_GROUPS, DriveOptions
+    from terrapath.maps.costmap import InflationOptions
+    from terrapath.maps.obstacles import FieldOptions
+    from terrapath.motion.vehicle import Vehicle
+    from terrapath.search.registry import available_methods, get_method
+
+    classes: dict[str, type] = {"drive": DriveOptions, "vehicle": Vehicle}
+    classes.update({f"drive.{key}": cls for key, cls in OPTION_GROUPS.items()})
+    classes.update({"field": FieldOptions, "inflation": InflationOptions})
+    name = args.component
+    if name in available_methods():
+        cls = get_method(name).options_class()
+    elif name in classes:
+        cls = classes[name]
+    else:
+        known = ", ".join([*available_methods(), *classes])
+        raise _UsageError(f"METHOD: unknown method or component {name!r}; expected one of {known}")
+    print(f"{name}: {cls.__name__}")
+    print(options_table(cls, markdown=args.markdown))
+    return EXIT_OK
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit code (also used as the console-script entry point)."""
     parser = _build_parser()
@@ -299,6 +348,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             "demo": _cmd_demo,
             "sweep": cmd_sweep,
             "tune": cmd_tune,
+            "options": _cmd_options,
         }[args.command]
         return handler(args)
     except _UsageError as exc:

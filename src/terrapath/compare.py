@@ -2,7 +2,7 @@
 
 For each method, plan the scenario ``runs`` times (after one warm-up run that loads the compiled
 kernels) and tabulate the median planning time, and of the path: length, cost (the line integral of
-DESIGN.md section 2), the largest heading change between consecutive segments and the smallest
+docs/conventions.md, Cost), the largest heading change between consecutive segments and the smallest
 clearance to a lethal cell, measured on the scenario's own (un-inflated) map.
 
 Examples
@@ -22,12 +22,16 @@ import math
 import statistics
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .errors import InvalidParameter
 from .path.metrics import PathMetrics
-from .search.planner import available_methods, plan_scenario
+from .search.planner import plan_scenario
+from .search.registry import available_methods
 from .search.result import PlanResult, Status
+
+if TYPE_CHECKING:
+    from .scenarios.loader import Scenario
 
 __all__ = ["ComparisonRow", "compare_methods", "format_table", "parse_methods"]
 
@@ -79,7 +83,7 @@ def parse_methods(text: str | Sequence[str] | None) -> list[str]:
 
 
 def compare_methods(
-    scenario: Any,
+    scenario: Scenario,
     methods: Iterable[str | tuple[str, str, Mapping[str, Any]]],
     *,
     runs: int = 5,
@@ -111,6 +115,7 @@ def compare_methods(
             times.append(res.elapsed_s)
         if res.path is not None:
             m = PathMetrics.of(res.path, scenario.grid)
+            assert m.min_clearance_m is not None  # measured on the given grid
             heading, clearance = m.max_heading_change_deg, m.min_clearance_m
         else:
             heading = clearance = math.nan

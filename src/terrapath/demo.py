@@ -1,7 +1,7 @@
 """``terrapath demo``: compare every method on the embedded ``seed-field``, then drive it.
 
 1. The comparison table is :func:`terrapath.compare.format_table`'s: one row per method with its
-   status, median planning time, length, cost (the line integral of DESIGN.md section 2), largest
+   status, median planning time, length, cost (the line integral of docs/conventions.md), largest
    heading change and smallest clearance; methods come from the planner registry.
 2. The drive: ``seed-field-hidden`` (the same field with obstacles the map does not show and a
    moving animal) driven with the incremental re-planner, as a plot and an animated GIF.
@@ -15,7 +15,7 @@ from typing import Any
 
 from .compare import ComparisonRow, compare_methods, format_table
 from .scenarios import load_scenario
-from .search.planner import available_methods
+from .search.registry import available_methods
 
 __all__ = ["DemoReport", "demo_variants", "run_demo"]
 

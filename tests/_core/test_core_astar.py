@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 import textwrap
 
 import numpy as np
 
+from reference import subprocess_env
 from terrapath._core.astar import build_move_mask, extract_path
 from terrapath._core.heap import heap_grow, heap_new, heap_pop, heap_push
 from terrapath._core.jps import extract_jps_path
@@ -65,7 +65,7 @@ SCRIPT = textwrap.dedent(
     from terrapath.maps.grid import GridMap
     from terrapath.search.astar import AStarOptions, plan_astar
     from terrapath.search.heuristics import cost_to_go
-    from terrapath.search._reference import reference_astar
+    from reference import reference_astar
     import numba
     assert numba.config.DISABLE_JIT
     rng = np.random.default_rng(1)
@@ -86,7 +86,7 @@ SCRIPT = textwrap.dedent(
 
 
 def test_kernels_run_without_jit():
-    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    env = subprocess_env(NUMBA_DISABLE_JIT="1")
     out = subprocess.run(
         [sys.executable, "-c", SCRIPT], env=env, capture_output=True, text=True, timeout=120
     )

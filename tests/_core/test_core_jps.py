@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import itertools
 import math
-import os
 import subprocess
 import sys
 import textwrap
@@ -12,6 +11,7 @@ import textwrap
 import numpy as np
 import pytest
 
+from reference import subprocess_env
 from terrapath._core.astar import astar_search, build_move_mask
 from terrapath._core.dijkstra import dijkstra_field
 from terrapath._core.heap import heap_new
@@ -23,9 +23,10 @@ from terrapath._core.jps_plus import (
     jps_plus_search,
     jps_plus_start,
     nodes_new,
-    queue_new,
 )
 from terrapath._core.landmarks import build_landmarks, uniform_distances
+from terrapath._core.protocol import FOUND, LIMIT, N_STATE_RQ, ST_STATUS, new_state
+from terrapath._core.radix_queue import queue_new
 
 SQRT2 = math.sqrt(2.0)
 DX = (1, -1, 0, 0, 1, -1, 1, -1)
@@ -94,7 +95,7 @@ def astar_cost(free, W, H, s, t):
     keys, ties, items = heap_new(64)
     stamp[s], g[s], parent[s] = 2, 0.0, -1
     keys[0], ties[0], items[0] = 0.0, 0.0, s
-    state = np.array([1, 0, s, 0], dtype=np.int64)
+    state = new_state(1, s)
     astar_search(
         hcost,
         mask,
@@ -112,7 +113,7 @@ def astar_cost(free, W, H, s, t):
         np.array([np.inf]),
         1 << 40,
     )
-    return float(g[t]) if state[3] == 1 else math.inf
+    return float(g[t]) if state[ST_STATUS] == FOUND else math.inf
 
 
 class Searcher:
@@ -135,7 +136,7 @@ class Searcher:
         if self.tag == 2:
             self.seen[:] = 0
         rk, rg, ri, rn, heads = self.queue
-        state, fstate = np.zeros(6, dtype=np.int64), np.zeros(1)
+        state, fstate = np.zeros(N_STATE_RQ, dtype=np.int64), np.zeros(1)
         lg = np.zeros(0)
         if self.L:
             lg = self.lm[t * self.L : (t + 1) * self.L].copy()
@@ -163,10 +164,10 @@ class Searcher:
                 self.lm,
                 lg,
             )
-            if state[3] != 3:  # LIMIT: resume, as the adapter does between time checks
+            if state[ST_STATUS] != LIMIT:  # LIMIT: resume, as the adapter does between checks
                 break
         self.queue = (rk, rg, ri, rn, heads)
-        if state[3] != 1:
+        if state[ST_STATUS] != FOUND:
             return math.inf, None
         return float(self.nodes["g"][t]), extract_jps_path(self.nodes["parent"], t, self.W)
 
@@ -313,10 +314,12 @@ SCRIPT = textwrap.dedent(
     import math, numpy as np
     import numba
     assert numba.config.DISABLE_JIT
-    from terrapath._core.jps_plus import build_jump_table, jps_plus_search, jps_plus_start, nodes_new, queue_new
+    from terrapath._core.jps_plus import build_jump_table, jps_plus_search, jps_plus_start, nodes_new
     from terrapath._core.landmarks import build_landmarks
+    from terrapath._core.protocol import EXHAUSTED, FOUND, N_STATE_RQ, ST_STATUS
+    from terrapath._core.radix_queue import queue_new
     from terrapath._core.jps import extract_jps_path
-    from terrapath.search._reference import reference_astar
+    from reference import reference_astar
     rng = np.random.default_rng(4)
     occ = rng.random((11, 13)) < 0.25
     occ[0, 0] = occ[10, 12] = False
@@ -331,13 +334,13 @@ SCRIPT = textwrap.dedent(
     for L, lmv in ((0, np.zeros(0)), (2, lm)):
         lg = lmv[t * L:(t + 1) * L].copy(); lg[~np.isfinite(lg)] = np.nan
         rk, rg, ri, rn, heads = q
-        state, fs = np.zeros(6, np.int64), np.zeros(1)
+        state, fs = np.zeros(N_STATE_RQ, np.int64), np.zeros(1)
         jps_plus_start(s, t, W, nodes, seen, 2 + 2 * L, rk, rg, ri, rn, heads, state, fs)
         jps_plus_search(free, table, W, t, nodes, seen, 2 + 2 * L, rk, rg, ri, rn, heads, state, fs, 1 << 40, lmv, lg)
         if math.isinf(ref):
-            assert state[3] == 2
+            assert state[ST_STATUS] == EXHAUSTED
         else:
-            assert state[3] == 1 and abs(nodes["g"][t] - ref) <= 1e-9 * ref, (nodes["g"][t], ref)
+            assert state[ST_STATUS] == FOUND and abs(nodes["g"][t] - ref) <= 1e-9 * ref, (nodes["g"][t], ref)
             assert extract_jps_path(nodes["parent"], t, W)[-1] == t
     print("ok")
     """
@@ -345,7 +348,7 @@ SCRIPT = textwrap.dedent(
 
 
 def test_jps_plus_kernels_run_without_jit():
-    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    env = subprocess_env(NUMBA_DISABLE_JIT="1")
     out = subprocess.run(
         [sys.executable, "-c", SCRIPT], env=env, capture_output=True, text=True, timeout=120
     )

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import os
 import subprocess
 import sys
 import textwrap
@@ -13,6 +12,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from reference import reference_segment_cost, subprocess_env
 from terrapath._core.segment import (
     polyline_blocked,
     polyline_cost,
@@ -21,7 +21,6 @@ from terrapath._core.segment import (
     segment_cells_capacity,
     segment_cost,
 )
-from terrapath.search._reference import reference_segment_cost
 
 INF = math.inf
 SQ2 = math.sqrt(2.0)
@@ -303,7 +302,7 @@ def test_kernels_run_without_jit():
         import math
         import numpy as np
         from terrapath._core.segment import segment_cost, segment_blocked, polyline_cost, segment_cells
-        from terrapath.search._reference import reference_segment_cost
+        from reference import reference_segment_cost
         assert not hasattr(segment_cost, "py_func"), "jit is on"
         rng = np.random.default_rng(3)
         c = rng.choice([1.0, 2.5, 4.0, np.inf], size=(7, 9), p=[0.4, 0.25, 0.2, 0.15])
@@ -322,7 +321,7 @@ def test_kernels_run_without_jit():
         print("ok")
         """
     )
-    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    env = subprocess_env(NUMBA_DISABLE_JIT="1")
     res = subprocess.run(
         [sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=120
     )

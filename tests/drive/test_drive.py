@@ -60,8 +60,8 @@ def _body_hits(log, scn) -> int:
 def test_seeded_drives_never_collide(hidden_field, replanner):
     """Hidden obstacles plus roulette: every drive reaches the goal or says why it cannot, and the
     body rectangle never meets an obstacle of the true map (checked here again, exactly, at
-    every logged pose against the obstacles present then). TERRAPATH_FULL=1 runs the 200 drives
-    of the issue."""
+    every logged pose against the obstacles present then). TERRAPATH_FULL=1 runs the 200
+    drives per re-planner that the README quotes."""
     for seed in range(N_DRIVES):
         log = drive(
             hidden_field,

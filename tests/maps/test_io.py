@@ -12,11 +12,6 @@ from terrapath.errors import InvalidMap
 from terrapath.maps.grid import GridMap
 from terrapath.maps.io import load_map, movingai_to_cell, read_movingai_scen, save_map
 
-MOVINGAI = Path(__file__).resolve().parents[3] / "shared" / "benchmarks" / "movingai"
-needs_movingai = pytest.mark.skipif(
-    not MOVINGAI.is_dir(), reason=f"Moving AI benchmark folder {MOVINGAI} is absent"
-)
-
 
 def _write(path: Path, text: str) -> Path:
     path.write_bytes(text.encode("ascii"))
@@ -75,9 +70,8 @@ def test_movingai_bad_header_or_rows(tmp_path: Path, text: str, needle: str) -> 
     assert str(path) in str(err.value)
 
 
-@needs_movingai
-def test_movingai_real_crlf_file_known_cells() -> None:
-    path = MOVINGAI / "street" / "Berlin_1_256.map"
+def test_movingai_real_crlf_file_known_cells(movingai_root: Path) -> None:
+    path = movingai_root / "street" / "Berlin_1_256.map"
     assert b"\r\n" in path.read_bytes()[:40]
     g = load_map(path)
     assert g.shape == (256, 256)
@@ -98,11 +92,10 @@ def test_movingai_real_crlf_file_known_cells() -> None:
             assert not g.lethal[iy, ix]
 
 
-@needs_movingai
-def test_movingai_real_lf_file_with_trees() -> None:
-    g = load_map(MOVINGAI / "dao" / "arena.map")
+def test_movingai_real_lf_file_with_trees(movingai_root: Path) -> None:
+    g = load_map(movingai_root / "dao" / "arena.map")
     assert g.shape == (49, 49)
-    text = (MOVINGAI / "dao" / "arena.map").read_text().split("\n")[4:53]
+    text = (movingai_root / "dao" / "arena.map").read_text().split("\n")[4:53]
     blocked = np.array([[c not in ".GS" for c in row] for row in text])
     np.testing.assert_array_equal(g.lethal, blocked[::-1])
 
@@ -439,9 +432,8 @@ def test_geotiff_geotransform_nodata_and_flip(tmp_path: Path) -> None:
         load_map(tmp_path / "s.tif")
 
 
-@needs_movingai
-def test_every_benchmark_map_loads() -> None:
-    maps = sorted(MOVINGAI.rglob("*.map"))
+def test_every_benchmark_map_loads(movingai_root: Path) -> None:
+    maps = sorted(movingai_root.rglob("*.map"))
     assert maps
     for path in maps:
         raw = path.read_bytes().replace(b"\r", b"").split(b"\n")

@@ -1,4 +1,4 @@
-"""path_cost and line_of_sight: the exact line integral of DESIGN.md section 2 in world metres."""
+"""path_cost and line_of_sight: the exact line integral of docs/conventions.md in world metres."""
 
 from __future__ import annotations
 
@@ -10,11 +10,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from reference import reference_segment_cost
 from terrapath.errors import InvalidParameter
 from terrapath.maps.grid import GridMap
 from terrapath.path.metrics import line_of_sight, path_cost
 from terrapath.path.path import Path
-from terrapath.search._reference import reference_segment_cost
 
 INF = math.inf
 

@@ -9,8 +9,6 @@ points (cell corners) with y counted from the top: Moving AI point (x, y_top) is
 from __future__ import annotations
 
 import csv
-import os
-from pathlib import Path as FsPath
 
 import numpy as np
 import pytest
@@ -23,21 +21,6 @@ io = pytest.importorskip(
     "terrapath.maps.io", reason="the Moving AI loader (terrapath.maps.io) is missing"
 )
 
-
-def _root() -> FsPath:
-    env = os.environ.get("TERRAPATH_BENCHMARKS")
-    if env:
-        return FsPath(env)
-    return FsPath(__file__).resolve().parents[3] / "shared" / "benchmarks" / "movingai"
-
-
-ROOT = _root()
-ANY = ROOT / "anyangle"
-pytestmark = pytest.mark.skipif(
-    not (ANY / "tasks").is_dir(),
-    reason=f"Moving AI any-angle benchmarks not found at {ANY} (set TERRAPATH_BENCHMARKS)",
-)
-
 # map name -> (map file, queries sampled, fraction of the queries by optimal length kept). The
 # long Milan and maze queries take Theta* (w = 1, no jump points) a large part of a second each,
 # so those two maps sample the shorter part of their 200 queries to keep this file fast.
@@ -46,15 +29,15 @@ MAPS = {
     "Milan_1_1024": ("street/Milan_1_1024.map", 30, 0.5),
     "maze512-2-5": ("maze/maze512-2-5.map", 30, 0.5),
 }
-# mean length / optimum allowed per method (issue 3)
+# mean length / optimum allowed per method (the targets; the README quotes the measured ratios)
 MEAN_RATIO = {"theta-star": 1.002, "lazy-theta-star": 1.004, "astar-smooth": 1.03}
 
 
-def _queries(name):
+def _queries(name, anyangle):
     rel, n, frac = MAPS[name]
-    grid = io.load_map(ROOT / rel)
-    scen = io.read_movingai_scen(ANY / "tasks" / f"{name}.map.scen")
-    with open(ANY / "results" / f"anya_{name}_result.csv", newline="") as fh:
+    grid = io.load_map(anyangle.parent / rel)
+    scen = io.read_movingai_scen(anyangle / "tasks" / f"{name}.map.scen")
+    with open(anyangle / "results" / f"anya_{name}_result.csv", newline="") as fh:
         rows = list(csv.reader(fh, delimiter=";"))[1:]
     assert len(rows) == len(scen)
     opt = np.array([float(r[10]) for r in rows])
@@ -78,8 +61,8 @@ def _queries(name):
 
 
 @pytest.fixture(scope="module", params=list(MAPS), ids=list(MAPS))
-def workload(request):
-    return request.param, *_queries(request.param)
+def workload(request, movingai_anyangle):
+    return request.param, *_queries(request.param, movingai_anyangle)
 
 
 @pytest.mark.slow

@@ -9,9 +9,9 @@ import pytest
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from reference import reference_astar
 from terrapath.errors import GoalBlocked, InvalidParameter, OutOfBounds, StartBlocked
 from terrapath.maps.grid import GridMap
-from terrapath.search._reference import reference_astar
 from terrapath.search.astar import AStarOptions, plan_astar
 from terrapath.search.heuristics import cost_to_go
 from terrapath.search.planner import plan

@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import os
-from pathlib import Path as FsPath
-
 import numpy as np
 import pytest
 
@@ -13,19 +10,6 @@ from terrapath.search.result import Status
 
 io = pytest.importorskip(
     "terrapath.maps.io", reason="the Moving AI loader (terrapath.maps.io) is missing"
-)
-
-
-def _root() -> FsPath:
-    env = os.environ.get("TERRAPATH_BENCHMARKS")
-    if env:
-        return FsPath(env)
-    return FsPath(__file__).resolve().parents[3] / "shared" / "benchmarks" / "movingai"
-
-
-ROOT = _root()
-pytestmark = pytest.mark.skipif(
-    not ROOT.is_dir(), reason=f"Moving AI benchmarks not found at {ROOT} (set TERRAPATH_BENCHMARKS)"
 )
 
 # (map, scenarios sampled, tolerance): small maps densely, the large ones at their longest buckets.
@@ -42,9 +26,9 @@ CASES = [
 
 @pytest.mark.slow
 @pytest.mark.parametrize(("rel", "n", "tol"), CASES, ids=[c[0].split("/")[1] for c in CASES])
-def test_movingai_optimal_lengths(rel, n, tol):
-    grid = io.load_map(ROOT / rel)
-    scen = io.read_movingai_scen(ROOT / (rel + ".scen"))
+def test_movingai_optimal_lengths(rel, n, tol, movingai_root):
+    grid = io.load_map(movingai_root / rel)
+    scen = io.read_movingai_scen(movingai_root / (rel + ".scen"))
     # Evenly spaced over the file (sorted by bucket), always including the longest query.
     pick = sorted(set(np.linspace(0, len(scen) - 1, n).astype(int)))
     for i in pick:

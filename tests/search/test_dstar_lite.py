@@ -4,9 +4,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import subprocess
-import sys
 import threading
 
 import numpy as np
@@ -349,7 +346,7 @@ def test_kernels_release_the_gil_and_threads_can_replan():
         assert a == pytest.approx(b, rel=1e-9)
 
 
-def test_runs_without_jit():
+def test_runs_without_jit(run_without_jit):
     code = """
 import json, numpy as np
 from terrapath.maps.grid import GridMap
@@ -364,10 +361,6 @@ b = inc.plan((2.5, 2.5)).cost
 f = plan_astar(inc.grid, (2.5, 2.5), (10.5, 10.5), AStarOptions(jump_points="never")).cost
 print(json.dumps([a, b, f]))
 """
-    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
-    out = subprocess.run(
-        [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300
-    )
-    assert out.returncode == 0, out.stderr
-    a, b, f = json.loads(out.stdout.strip().splitlines()[-1])
+    stdout = run_without_jit(code, timeout_s=300)
+    a, b, f = json.loads(stdout.strip().splitlines()[-1])
     assert b == pytest.approx(f, rel=1e-9) and b >= a - 3.0

@@ -5,16 +5,13 @@ from __future__ import annotations
 import itertools
 import json
 import math
-import os
-import subprocess
-import sys
-from pathlib import Path as FsPath
 
 import numpy as np
 import pytest
 from scipy import ndimage
 
 from terrapath._core import field_dstar as K
+from terrapath._core.protocol import ST_REOPENED, new_state
 from terrapath._core.segment import polyline_blocked
 from terrapath.errors import GoalBlocked, InvalidParameter, OutOfBounds, StartBlocked
 from terrapath.maps.grid import GridMap
@@ -344,8 +341,8 @@ def test_monotone_keys_need_no_reexpansion():
         grid = GridMap(_random_map(rng, 25, 25, lethal=0.2, uniform=trial % 3 == 0))
         ws = F._workspace(grid)
         s, t = _free_point(rng, grid), _free_point(rng, grid)
-        sx, sy = F._to_padded(grid, s)
-        gx, gy = F._to_padded(grid, t)
+        sx, sy = F.padded_point(grid, s)
+        gx, gy = F.padded_point(grid, t)
         hw = grid.min_cost / SQRT2
         out = []
         for reopen in (False, True):
@@ -360,7 +357,7 @@ def test_monotone_keys_need_no_reexpansion():
             size = K.seed_goal(
                 ws.cell, ws.usable, ws.WN, gx, gy, sx, sy, hw, rhs, keys, ties, items, pos
             )
-            state = np.array([size, 0, 0, 0])
+            state = new_state(size, -1, 0)  # + re-expansions
             fstate = np.array([K.start_cost(ws.cell, g, ws.WN, sx, sy, gx, gy)])
             K.search(
                 ws.cell,
@@ -382,7 +379,7 @@ def test_monotone_keys_need_no_reexpansion():
                 fstate,
                 10**9,
             )
-            out.append((fstate[0], int(state[3])))
+            out.append((fstate[0], int(state[ST_REOPENED])))
         assert out[1][1] == 0  # no node ever needed a second expansion
         assert out[0][0] == out[1][0]
 
@@ -477,13 +474,6 @@ def test_errors_name_the_field():
 
 
 # ---------------------------------------------------------------------------- Moving AI any-angle
-def _bench_root() -> FsPath:
-    env = os.environ.get("TERRAPATH_BENCHMARKS")
-    if env:
-        return FsPath(env)
-    return FsPath(__file__).resolve().parents[3] / "shared" / "benchmarks" / "movingai"
-
-
 ANYANGLE = [  # the three maps whose any-angle solvers agree (SOURCES.md)
     ("AR0500SR", "anyangle/AR0500SR.map", 12),
     ("Milan_1_1024", "street/Milan_1_1024.map", 6),
@@ -493,12 +483,8 @@ ANYANGLE = [  # the three maps whose any-angle solvers agree (SOURCES.md)
 
 @pytest.mark.slow
 @pytest.mark.parametrize(("name", "rel", "n"), ANYANGLE, ids=[a[0] for a in ANYANGLE])
-def test_anyangle_lengths_against_anya(name, rel, n):
-    root = _bench_root()
-    if not (root / rel).is_file():
-        pytest.skip(
-            f"Moving AI any-angle benchmarks not found at {root} (set TERRAPATH_BENCHMARKS)"
-        )
+def test_anyangle_lengths_against_anya(name, rel, n, movingai_anyangle):
+    root = movingai_anyangle.parent
     io = pytest.importorskip("terrapath.maps.io")
     grid = io.load_map(root / rel)
     scen = (root / f"anyangle/tasks/{name}.map.scen").read_text().splitlines()[1:]
@@ -516,7 +502,7 @@ def test_anyangle_lengths_against_anya(name, rel, n):
 
 
 # ---------------------------------------------------------------------------- pure-Python run
-def test_runs_without_jit():
+def test_runs_without_jit(run_without_jit):
     script = (
         "import json, numpy as np\n"
         "from terrapath.maps.grid import GridMap\n"
@@ -525,12 +511,8 @@ def test_runs_without_jit():
         "r = plan_field_dstar(GridMap(c, resolution=0.5), (0.3, 0.4), (3.7, 2.9))\n"
         "print(json.dumps([r.status.value, r.cost, r.stats['g_start'], r.path.xy.tolist()]))\n"
     )
-    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
-    out = subprocess.run(
-        [sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=120
-    )
-    assert out.returncode == 0, out.stderr
-    status, cost, g_start, xy = json.loads(out.stdout.strip().splitlines()[-1])
+    stdout = run_without_jit(script, timeout_s=120)
+    status, cost, g_start, xy = json.loads(stdout.strip().splitlines()[-1])
     c = np.ones((7, 8))
     c[2:5, 3] = np.inf
     c[1, 5] = 3.0

@@ -4,9 +4,6 @@ goal heading modes, limits, heuristics and bad input."""
 from __future__ import annotations
 
 import math
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -335,8 +332,8 @@ def test_lazy_cost_to_go_equals_full_field_and_all_modes_plan():
         assert res[mode].reached_goal
         _assert_feasible(grid, res[mode].path)
     assert res["lazy"].stats["objective"] == pytest.approx(res["full"].stats["objective"])
-    entry = HA._BACKWARD[0]
     ws = HA.workspace(grid)
+    entry = HA._BACKWARD.get(grid, ws.flat(*grid.world_to_cell(*scn.goal)))
     closed = entry.bstamp.reshape(ws.H, ws.W)[1:-1, 1:-1] == 2
     lazy = entry.bg.reshape(ws.H, ws.W)[1:-1, 1:-1][closed] * grid.resolution
     full = cost_to_go(grid, scn.goal)[closed]
@@ -382,7 +379,7 @@ def test_bad_input():
         plan_hybrid_astar(grid, (3.0, 3.0), (15.0, 15.0), vehicle="quad")
 
 
-def test_runs_without_jit():
+def test_runs_without_jit(run_without_jit):
     code = (
         "import math, numpy as np\n"
         "from terrapath.maps.grid import GridMap\n"
@@ -397,9 +394,4 @@ def test_runs_without_jit():
         "    assert max_run_curvature(r.path) <= 1.02 / 2.1\n"
         "print('ok')\n"
     )
-    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
-    out = subprocess.run(
-        [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=240
-    )
-    assert out.returncode == 0, out.stderr[-2000:]
-    assert "ok" in out.stdout
+    assert "ok" in run_without_jit(code, timeout_s=240)

@@ -4,9 +4,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -194,7 +191,7 @@ def test_bad_input():
     _assert_same(inc, res, (3.0, 3.5), (8.5, 8.5))
 
 
-def test_runs_without_jit():
+def test_runs_without_jit(run_without_jit):
     code = """
 import json, numpy as np
 from terrapath.maps.grid import GridMap
@@ -209,12 +206,8 @@ r = inc.plan((2.0, 2.5))
 f = plan_field_dstar(inc.grid, (2.0, 2.5), (8.3, 8.6))
 print(json.dumps([r.cost, f.cost, r.stats["g_start"], f.stats["g_start"]]))
 """
-    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
-    out = subprocess.run(
-        [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300
-    )
-    assert out.returncode == 0, out.stderr
-    rc, fc, rg, fg = json.loads(out.stdout.strip().splitlines()[-1])
+    stdout = run_without_jit(code, timeout_s=300)
+    rc, fc, rg, fg = json.loads(stdout.strip().splitlines()[-1])
     assert (
         math.isfinite(rc)
         and rc == pytest.approx(fc, rel=1e-9)

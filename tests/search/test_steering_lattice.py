@@ -12,6 +12,7 @@ import sys
 import numpy as np
 import pytest
 
+from reference import reference_steering_lattice
 from terrapath._core.segment import segment_cost
 from terrapath._core.steering_lattice import (
     lattice_heuristic_at,
@@ -24,7 +25,6 @@ from terrapath.motion.vehicle import Vehicle
 from terrapath.path.metrics import path_cost
 from terrapath.scenarios import load_scenario
 from terrapath.search import planner
-from terrapath.search._reference import reference_steering_lattice
 from terrapath.search.result import Status
 from terrapath.search.steering_lattice import (
     SteeringLatticeOptions,
@@ -140,12 +140,7 @@ def test_seed_field_found_and_drivable():
     assert res.cost >= (d - 0.5) * scn.grid.min_cost
 
 
-def test_seed_field_through_plan(monkeypatch):
-    monkeypatch.setitem(
-        planner.METHODS,
-        "steering-lattice",
-        ("terrapath.search.steering_lattice", "plan_steering_lattice", "SteeringLatticeOptions"),
-    )
+def test_seed_field_through_plan():
     scn = load_scenario("seed-field")
     res = planner.plan_scenario(scn, method="steering-lattice", heuristic_weight=2.0)
     assert res.status is Status.APPROXIMATE
@@ -508,8 +503,8 @@ def test_bad_endpoints():
         plan_steering_lattice(grid, (4.5, 4.5), (1.5, 1.5))
     with pytest.raises(OutOfBounds):
         plan_steering_lattice(grid, (-1.0, 1.5), (4.5, 4.5))
-    with pytest.raises(InvalidParameter, match="heading"):
-        plan_steering_lattice(grid, (4.5, 4.5), (2.5, 2.5), heading=math.nan)
+    with pytest.raises(InvalidParameter, match="heading"):  # plan() checks headings once
+        planner.plan(grid, (4.5, 4.5), (2.5, 2.5), method="steering-lattice", heading=math.nan)
     with pytest.raises(InvalidParameter, match="options"):
         plan_steering_lattice(grid, (4.5, 4.5), (2.5, 2.5), {"delta": 2})
 

@@ -12,11 +12,11 @@ import textwrap
 import numpy as np
 import pytest
 
+from reference import reference_theta_star
 from terrapath._core.segment import segment_blocked, segment_cost
 from terrapath.errors import GoalBlocked, InvalidParameter, StartBlocked
 from terrapath.maps.grid import GridMap
 from terrapath.path.metrics import path_cost
-from terrapath.search._reference import reference_theta_star
 from terrapath.search.planner import plan
 from terrapath.search.result import Status
 from terrapath.search.theta_star import (

@@ -27,9 +27,10 @@ Search
 ``f = g + w * h`` with ``h`` = octile distance x the map's minimum cell cost (admissible and
 consistent; with ``w > 1`` the path is within ``w`` x optimal, without re-opening closed nodes:
 Likhachev, Gordon and Thrun 2003). Ties in ``f`` go to the larger ``g``. The open list is the
-lazy-deletion heap of :mod:`._heap`. The search runs in chunks of at most ``limit`` expansions and
+lazy-deletion heap of :mod:`.heap`. The search runs in chunks of at most ``limit`` expansions and
 keeps its whole state in the arrays passed in, so the caller can check a wall-clock deadline
-between chunks (numba cannot read the clock cheaply) and resume.
+between chunks (numba cannot read the clock cheaply) and resume: the kernel protocol of
+:mod:`.protocol` (state layout and status codes).
 """
 
 from __future__ import annotations
@@ -38,7 +39,22 @@ import numpy as np
 from numba import njit
 
 from .heap import heap_grow, heap_pop, heap_push
+from .protocol import (
+    EXHAUSTED,
+    FOUND,
+    FS_BEST_H,
+    GROW,
+    LIMIT,
+    OCT,
+    RUNNING,
+    SQRT2,
+    ST_EXPANSIONS,
+    ST_HEAP_SIZE,
+    ST_NODE,
+    ST_STATUS,
+)
 
+# The status codes are those of :mod:`.protocol`, re-exported here for older callers.
 __all__ = [
     "EXHAUSTED",
     "FOUND",
@@ -49,16 +65,6 @@ __all__ = [
     "extract_path",
     "move_offsets",
 ]
-
-SQRT2 = 1.4142135623730951
-OCT = SQRT2 - 1.0
-
-#: ``state[3]`` values (GROW is internal: the heap needs more room)
-RUNNING = 0
-FOUND = 1
-EXHAUSTED = 2
-LIMIT = 3
-GROW = 4
 
 #: move k: (dx, dy); bits 0-3 orthogonal (E, W, N, S), bits 4-7 diagonal (NE, NW, SE, SW)
 MOVE_DX = np.array([1, -1, 0, 0, 1, -1, 1, -1], dtype=np.int64)
@@ -134,14 +140,15 @@ def _astar_search_run(
     closed_tag = open_tag + 1
     gy0 = goal // W
     gx0 = goal - gy0 * W
-    size = state[0]
-    expansions = state[1]
-    best = state[2]
-    best_h = fstate[0]
+    size = state[ST_HEAP_SIZE]
+    expansions = state[ST_EXPANSIONS]
+    best = state[ST_NODE]
+    best_h = fstate[FS_BEST_H]
     stop = expansions + limit
     status = RUNNING
     cap = keys.shape[0]
     while True:
+        # 1. Stop when the open list is empty (no path), the chunk is done, or the heap is full.
         if size == 0:
             status = EXHAUSTED
             break
@@ -152,11 +159,13 @@ def _astar_search_run(
             # An expansion pushes at most 8 entries: let the driver grow the heap and resume.
             status = GROW
             break
+        # 2. Pop the open node of least f (ties: larger g); skip stale entries.
         p = items[0]
         fp = keys[0]
         size = heap_pop(keys, ties, items, size)
         if stamp[p] == closed_tag:
             continue  # a stale entry: the cell was closed with a smaller g
+        # 3. Close it and track the best node (least heuristic) for a partial result.
         stamp[p] = closed_tag
         expansions += 1
         gp = g[p]
@@ -164,11 +173,14 @@ def _astar_search_run(
         if hp < best_h:
             best_h = hp
             best = p
+        # 4. Goal test (on expansion, so the goal's g is optimal).
         if p == goal:
             best = p
             best_h = 0.0
             status = FOUND
             break
+        # 5. Relax each allowed move (the mask applies the corner rule): a lower g re-parents
+        # the neighbour and pushes it with f = g + w h (lazy deletion leaves the old entry).
         m = mask[p]
         if m == 0:
             continue
@@ -195,11 +207,11 @@ def _astar_search_run(
             else:
                 h = ay + OCT * ax
             size = heap_push(keys, ties, items, size, ng + hscale * h, ng, q)
-    state[0] = size
-    state[1] = expansions
-    state[2] = best
-    state[3] = status
-    fstate[0] = best_h
+    state[ST_HEAP_SIZE] = size
+    state[ST_EXPANSIONS] = expansions
+    state[ST_NODE] = best
+    state[ST_STATUS] = status
+    fstate[FS_BEST_H] = best_h
 
 
 @njit(cache=True, nogil=True)
@@ -243,10 +255,10 @@ def astar_search(
         Generation stamps (module docstring).
     open_tag : int
         This query's "seen" stamp; ``open_tag + 1`` is "closed".
-    keys, ties, items : heap arrays (:mod:`.heap`), holding ``state[0]`` entries.
-    state : int64 array, shape (4,)
-        ``[heap size, expansions, best node, status]``; status is one of RUNNING, FOUND,
-        EXHAUSTED, LIMIT (module constants). ``best node`` is the expanded node with the smallest
+    keys, ties, items : heap arrays (:mod:`.heap`), holding ``state[ST_HEAP_SIZE]`` entries.
+    state : int64 array, shape (N_STATE,)
+        ``[heap size, expansions, best node, status]`` (:mod:`.protocol`); status is one of
+        RUNNING, FOUND, EXHAUSTED, LIMIT. ``best node`` is the expanded node with the smallest
         heuristic (the goal when found).
     fstate : float64 array, shape (1,)
         ``[weighted heuristic of the best node]``.
@@ -258,7 +270,7 @@ def astar_search(
     (keys, ties, items)
         The heap arrays (new, larger arrays if the heap had to grow).
     """
-    stop = state[1] + limit
+    stop = state[ST_EXPANSIONS] + limit
     while True:
         _astar_search_run(
             hcost,
@@ -275,13 +287,13 @@ def astar_search(
             items,
             state,
             fstate,
-            stop - state[1],
+            stop - state[ST_EXPANSIONS],
         )
-        if state[3] != GROW:
+        if state[ST_STATUS] != GROW:
             return keys, ties, items
         # Growing here, outside the search loop, keeps the loop free of array re-binding, which
         # measured 2-3x slower.
-        keys, ties, items = heap_grow(keys, ties, items, state[0])
+        keys, ties, items = heap_grow(keys, ties, items, state[ST_HEAP_SIZE])
 
 
 @njit(cache=True, nogil=True)

@@ -13,25 +13,28 @@ from numba import njit
 
 from .astar import move_offsets
 from .heap import heap_grow, heap_pop, heap_push
+from .protocol import GROW, N_STATE, RUNNING, ST_HEAP_SIZE, ST_STATUS
 
 __all__ = ["dijkstra_field"]
 
 
 @njit(cache=True, nogil=True)
 def _dijkstra_run(hcost, mask, W, off, step, dist, done, keys, ties, items, state):
-    """The Dijkstra loop; returns with ``state[1] = 1`` when the heap needs room (no array re-binding inside)."""
-    size = state[0]
+    """The Dijkstra loop; stops with GROW when the heap needs room (no array re-binding inside)."""
+    size = state[ST_HEAP_SIZE]
     cap = keys.shape[0]
-    state[1] = 0
+    state[ST_STATUS] = RUNNING
     while size > 0:
         if size + 8 > cap:
             # An expansion pushes at most 8 entries: let the caller grow the heap and resume.
-            state[1] = 1
+            state[ST_STATUS] = GROW
             break
+        # 1. Pop the least distance; skip cells already settled (stale entries).
         p = items[0]
         size = heap_pop(keys, ties, items, size)
         if done[p] != 0:
             continue
+        # 2. Settle it and relax each allowed move (the move mask applies the corner rule).
         done[p] = 1
         dp = dist[p]
         m = mask[p]
@@ -46,7 +49,7 @@ def _dijkstra_run(hcost, mask, W, off, step, dist, done, keys, ties, items, stat
             if nd < dist[q]:
                 dist[q] = nd
                 size = heap_push(keys, ties, items, size, nd, nd, q)
-    state[0] = size
+    state[ST_HEAP_SIZE] = size
 
 
 @njit(cache=True, nogil=True)
@@ -77,11 +80,12 @@ def dijkstra_field(hcost, mask, W, source):
     ties = np.empty(1024, dtype=np.float64)
     items = np.empty(1024, dtype=np.int32)
     dist[source] = 0.0
-    state = np.zeros(2, dtype=np.int64)
-    state[0] = heap_push(keys, ties, items, 0, 0.0, 0.0, source)
+    # The protocol's layout (:mod:`.protocol`; only the heap size and the status are used).
+    state = np.zeros(N_STATE, dtype=np.int64)
+    state[ST_HEAP_SIZE] = heap_push(keys, ties, items, 0, 0.0, 0.0, source)
     while True:
         _dijkstra_run(hcost, mask, W, off, step, dist, done, keys, ties, items, state)
-        if state[1] == 0:
+        if state[ST_STATUS] != GROW:
             return dist
         # Growing here, outside the search loop, keeps the loop free of array re-binding.
-        keys, ties, items = heap_grow(keys, ties, items, state[0])
+        keys, ties, items = heap_grow(keys, ties, items, state[ST_HEAP_SIZE])

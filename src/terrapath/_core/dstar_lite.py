@@ -42,14 +42,24 @@ All kernels release the GIL (``nogil=True``), allocate nothing in their loops an
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
 from .astar import build_move_mask, move_offsets
 from .heap import heap_grow, heap_pop, heap_push
+from .protocol import (
+    EXHAUSTED,
+    FOUND,
+    GROW,
+    LIMIT,
+    OCT,
+    RUNNING,
+    ST_EXPANSIONS,
+    ST_HEAP_SIZE,
+    ST_STATUS,
+)
 
+# The status codes are those of :mod:`.protocol`, re-exported here for older callers.
 __all__ = [
     "EXHAUSTED",
     "EXTRACT_FAILED",
@@ -68,14 +78,6 @@ __all__ = [
 ]
 
 _INF = np.inf
-OCT = math.sqrt(2.0) - 1.0
-
-#: ``state[2]`` of :func:`search` (GROW is internal: the heap needs room)
-RUNNING = 0
-FOUND = 1
-EXHAUSTED = 2
-LIMIT = 3
-GROW = 4
 
 #: :func:`extract` codes
 EXTRACT_OK = 0
@@ -342,12 +344,15 @@ def _search_run(
 ):
     """The loop of :func:`search`; stops with GROW when the heap may overflow."""
     off, step, _dx, _dy = move_offsets(W)
-    size = state[0]
-    expansions = state[1]
+    size = state[ST_HEAP_SIZE]
+    expansions = state[ST_EXPANSIONS]
     stop = expansions + limit
     cap = keys.shape[0]
     status = RUNNING
+    # ComputeShortestPath of Koenig and Likhachev 2002 (the optimised version of Figure 4):
     while True:
+        # 1. Drop stale heap entries; stop when U.TopKey() is no longer below
+        # CalculateKey(start) and the start is consistent, or the chunk is done.
         size = drop_stale(keys, ties, items, size, kc1, kc2, inq)
         gs = g[start]
         rs = rhs[start]
@@ -373,6 +378,7 @@ def _search_run(
         if size + _ROOM > cap:
             status = GROW
             break
+        # 2. u := U.Top(); k_old < CalculateKey(u): U.Update(u, k_new) and go on.
         u = items[0]
         size = heap_pop(keys, ties, items, size)
         gu = g[u]
@@ -387,7 +393,8 @@ def _search_run(
         m = mask[u]
         hu = hcost[u]
         if gu > ru:
-            # Over-consistent: settle g and offer the lower value to the neighbours.
+            # 3. Over-consistent (g(u) > rhs(u)): g(u) = rhs(u), U.Remove(u), and for each
+            # predecessor s: rhs(s) = min(rhs(s), c(s, u) + g(u)), UpdateVertex(s).
             g[u] = ru
             inq[u] = 0
             for k in range(8):
@@ -403,8 +410,10 @@ def _search_run(
                         s, start, W, hscale, km, g, rhs, kc1, kc2, inq, keys, ties, items, size
                     )
         else:
-            # Under-consistent: g was too low; raise it to inf and repair the neighbours whose
-            # rhs came through u (the same float expression, so the equality test is exact).
+            # 4. Under-consistent: g_old = g(u), g(u) = inf; each predecessor s whose rhs came
+            # through u (rhs(s) = c(s, u) + g_old: the same float expression, so the equality
+            # test is exact) gets rhs(s) = min over its successors, UpdateVertex(s); then
+            # UpdateVertex(u).
             g[u] = _INF
             for k in range(8):
                 if ((m >> k) & 1) == 0:
@@ -420,9 +429,9 @@ def _search_run(
             size = update_vertex(
                 u, start, W, hscale, km, g, rhs, kc1, kc2, inq, keys, ties, items, size
             )
-    state[0] = size
-    state[1] = expansions
-    state[2] = status
+    state[ST_HEAP_SIZE] = size
+    state[ST_EXPANSIONS] = expansions
+    state[ST_STATUS] = status
 
 
 @njit(cache=True, nogil=True)
@@ -444,10 +453,10 @@ def search(
         Key modifier.
     g, rhs, kc1, kc2 : float64 arrays, shape (N,)
     inq : uint8 array, shape (N,)
-    keys, ties, items : the heap arrays (:mod:`.heap`), ``state[0]`` entries.
-    state : int64 array, shape (3,)
-        ``[heap size, expansions, status]``; status FOUND (``rhs[start]`` is the optimal cost),
-        EXHAUSTED (no path) or LIMIT.
+    keys, ties, items : the heap arrays (:mod:`.heap`), ``state[ST_HEAP_SIZE]`` entries.
+    state : int64 array, shape (N_STATE,)
+        ``[heap size, expansions, -1 (no best node), status]`` (:mod:`.protocol`); status FOUND
+        (``rhs[start]`` is the optimal cost), EXHAUSTED (no path) or LIMIT.
     limit : int
 
     Returns
@@ -455,7 +464,7 @@ def search(
     (keys, ties, items)
         The heap arrays (new ones when it grew).
     """
-    stop = state[1] + limit
+    stop = state[ST_EXPANSIONS] + limit
     while True:
         _search_run(
             hcost,
@@ -474,12 +483,14 @@ def search(
             ties,
             items,
             state,
-            stop - state[1],
+            stop - state[ST_EXPANSIONS],
         )
-        if state[2] != GROW:
+        if state[ST_STATUS] != GROW:
             return keys, ties, items
-        keys, ties, items, size = queue_reserve(keys, ties, items, state[0], kc1, kc2, inq, _ROOM)
-        state[0] = size
+        keys, ties, items, size = queue_reserve(
+            keys, ties, items, state[ST_HEAP_SIZE], kc1, kc2, inq, _ROOM
+        )
+        state[ST_HEAP_SIZE] = size
 
 
 @njit(cache=True, nogil=True)

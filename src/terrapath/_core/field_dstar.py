@@ -2,8 +2,9 @@
 
 D. Ferguson and A. Stentz, "The Field D* Algorithm for Improved Path Planning and Replanning in
 Uniform and Non-Uniform Cost Environments", Journal of Field Robotics 23(2), 2006 (also
-CMU-RI-TR-05-19). The node cost, the off-lattice start and goal and the path extraction follow
-terrapath's restatement in ``shared/notes/field-dstar.md``.
+CMU-RI-TR-05-19). The sections below restate, as terrapath uses them, the paper's node cost, the
+off-lattice start and goal and the path extraction; docs/design-notes.md ("Field D*") says where
+terrapath departs from the paper.
 
 Lattice and layout
 ------------------
@@ -18,7 +19,7 @@ flat arrays of one row stride ``WN = nx + 3`` (``HN = ny + 3`` rows):
 
 A node is *usable* (``usable[n] == 1``) when at least one of its four cells is free and it is not
 a *pinch corner* (two diagonally opposite lethal cells, the map border counting as lethal).
-DESIGN.md section 2 forbids passing through a pinch corner; the free space around one is one or
+docs/conventions.md forbids passing through a pinch corner; the free space around one is one or
 two 90 degree wedges, so a shortest path never needs to turn there and dropping those nodes loses
 no optimal path (the start and goal, handled apart, may lie on one). Nodes on the padding are
 never usable, so the search never reads outside the arrays.
@@ -28,7 +29,7 @@ Node cost
 The 8 *edges* around node ``s`` each join an orthogonal neighbour ``s1`` to a diagonal neighbour
 ``s2``; ``c`` is the cell with corners ``s, s1, s2`` and ``b`` the cell across ``s-s1``. With the
 cost-to-goal ``g`` linear along the edge, :func:`edge_cost` gives the closed-form minimum of a
-path from ``s`` through that edge (the notes' steps 1-3): along ``s-s1``, straight across ``c``
+path from ``s`` through that edge, one of three kinds: along ``s-s1``, straight across ``c``
 to a point ``(1, y)`` of ``s1-s2``, or along ``s-s1`` to ``(x, 0)`` then across ``c`` to ``s2``.
 ``g(s)`` is the minimum over the 8 edges. A lethal ``c`` is never crossed; moving along an edge
 costs the cheaper of its two cells; an edge with both cells lethal gives nothing. One refinement
@@ -52,8 +53,8 @@ no re-expansion), on a binary heap with decrease-key (ties toward larger ``rhs``
 start). A node is in the heap exactly when it is inconsistent (``rhs < g``, as in D* Lite), so
 the heap's position array needs no initialisation. The search stops once the smallest key passes
 the start's own cost (:func:`point_step`) by :func:`start_margin`, or the queue empties. An
-incremental repair (issue 5) can reuse :func:`node_cost` / :func:`update_from` and the
-``reopen`` mode of :func:`search` on the same arrays.
+incremental repair (:mod:`.field_dstar_incremental`) can reuse :func:`node_cost` /
+:func:`update_from` and the ``reopen`` mode of :func:`search` on the same arrays.
 
 Start, goal and extraction
 --------------------------
@@ -80,6 +81,20 @@ import math
 import numpy as np
 from numba import njit
 
+from .protocol import (
+    EXHAUSTED,
+    FOUND,
+    FS_G_START,
+    LIMIT,
+    RUNNING,
+    SQRT2,
+    ST_EXPANSIONS,
+    ST_HEAP_SIZE,
+    ST_REOPENED,
+    ST_STATUS,
+)
+
+# The status codes are those of :mod:`.protocol`, re-exported here for older callers.
 __all__ = [
     "ALONG",
     "BOTTOM",
@@ -109,19 +124,12 @@ __all__ = [
     "usable_nodes",
 ]
 
-SQRT2 = 1.4142135623730951
 _INF = np.inf
 
 #: kinds of move out of a node through one edge (:func:`edge_cost`)
 ALONG = 0  # along s-s1 to s1
 CROSS = 1  # across c to (1, y) on s1-s2 (y = 1: to s2)
 BOTTOM = 2  # along s-s1 to (x, 0), then across c to s2
-
-#: ``state[2]`` values of :func:`search`
-RUNNING = 0
-FOUND = 1
-EXHAUSTED = 2
-LIMIT = 3
 
 #: return codes of :func:`extract_path`
 EXTRACT_OK = 0
@@ -135,7 +143,7 @@ DESCENT_WINDOW = 32
 # ---------------------------------------------------------------------------- per-edge costs
 @njit(cache=True, nogil=True, inline="always")
 def edge_cost(g1, g2, c, b):
-    """Closed-form cost of leaving a node through one edge (the notes' steps 1-3).
+    """Closed-form cost of leaving a node through one edge (module notes, "Node cost").
 
     Node ``s`` at (0, 0), orthogonal neighbour ``s1`` at (1, 0), diagonal neighbour ``s2`` at
     (1, 1); ``g`` is linear along ``s1-s2``.
@@ -751,10 +759,10 @@ def search(
         Node values (module docstring); ``+inf`` where unknown. Seed ``rhs`` and the heap with
         :func:`seed_goal` first.
     keys, ties, items, pos : float64, float64, int32, int32 arrays, shape (N,)
-        The heap (its first ``state[0]`` entries) and each queued node's entry index.
-    state : int64 array, shape (4,)
-        ``[heap size, expansions, status, re-expansions]``; status RUNNING, FOUND, EXHAUSTED or
-        LIMIT.
+        The heap (its first ``state[ST_HEAP_SIZE]`` entries) and each queued node's entry index.
+    state : int64 array, shape (N_STATE_FIELD,)
+        ``[heap size, expansions, -1 (no best node), status, re-expansions]`` (:mod:`.protocol`);
+        status RUNNING, FOUND, EXHAUSTED or LIMIT.
     fstate : float64 array, shape (1,)
         ``[cost-to-goal of the start]``, kept up to date as the start cell's corners settle.
     limit : int
@@ -776,14 +784,17 @@ def search(
     jlo, jhi = _cell_range(sy)
     ihi += 1
     jhi += 1
-    size = state[0]
-    expansions = state[1]
-    reopened = state[3]
-    gstart = fstate[0]
+    size = state[ST_HEAP_SIZE]
+    expansions = state[ST_EXPANSIONS]
+    reopened = state[ST_REOPENED]
+    gstart = fstate[FS_G_START]
     margin = start_margin(cell, WN, sx, sy, hw)
     stop = expansions + limit
     status = RUNNING
+    # ComputeShortestPath of Ferguson and Stentz 2006 (one-shot, backward from the goal):
     while True:
+        # 1. Stop once the queue is empty or its least key passes the start's cost (plus the
+        # margin that keeps every node that could still lower it), or the chunk is done.
         if size == 0:
             status = FOUND if gstart < _INF else EXHAUSTED
             break
@@ -793,6 +804,7 @@ def search(
         if expansions >= stop:
             status = LIMIT
             break
+        # 2. Pop the least-key node and make it consistent: g(n) = rhs(n).
         n = items[0]
         size = heap_pop_min(keys, ties, items, pos, size)
         r = rhs[n]
@@ -801,12 +813,15 @@ def search(
             reopened += 1
         g[n] = r
         expansions += 1
+        # 3. A corner of the start's cell(s): update the start's interpolated cost.
         v = n // WN
         u = n - v * WN
         if ilo <= u <= ihi and jlo <= v <= jhi:
             c = point_step(cell, g, WN, sx, sy, gx, gy, s1, s2, cc, cb, cf, s1x, s1y, s2x, s2y)[0]
             if c < gstart:
                 gstart = c
+        # 4. UpdateState of each neighbour m: rhs(m) from the two edges of m that end at n (the
+        # interpolated cost, :func:`update_from`); a lower value re-keys m in the queue.
         for k in range(8):
             m = n + nb[k]
             gm = g[m]
@@ -828,17 +843,17 @@ def search(
                 heap_decrease(keys, ties, items, pos, key, val, m)
             else:
                 size = heap_insert(keys, ties, items, pos, size, key, val, m)
-    state[0] = size
-    state[1] = expansions
-    state[2] = status
-    state[3] = reopened
-    fstate[0] = gstart
+    state[ST_HEAP_SIZE] = size
+    state[ST_EXPANSIONS] = expansions
+    state[ST_STATUS] = status
+    state[ST_REOPENED] = reopened
+    fstate[FS_G_START] = gstart
 
 
 # ---------------------------------------------------------------------------- extraction
 @njit(cache=True, nogil=True)
 def extract_path(cell, g, WN, sx, sy, gx, gy, max_steps):
-    """Interpolated descent from the start to the goal (the notes' "Path extraction").
+    """Interpolated descent from the start to the goal (module notes, "Start, goal and extraction").
 
     From the current point, take the move of :func:`point_step` and repeat until it reaches the
     goal. Each move's estimate (its cost plus the interpolated cost-to-goal where it ends) is the

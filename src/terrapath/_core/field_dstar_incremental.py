@@ -62,7 +62,19 @@ from .field_dstar import (
     usable_nodes,
 )
 from .heap import heap_pop
+from .protocol import (
+    EXHAUSTED,
+    FOUND,
+    FS_G_START,
+    GROW,
+    LIMIT,
+    RUNNING,
+    ST_EXPANSIONS,
+    ST_HEAP_SIZE,
+    ST_STATUS,
+)
 
+# The status codes are those of :mod:`.protocol`, re-exported here for older callers.
 __all__ = [
     "EXHAUSTED",
     "FOUND",
@@ -75,13 +87,6 @@ __all__ = [
 ]
 
 _INF = np.inf
-
-#: ``state[2]`` of :func:`search`
-RUNNING = 0
-FOUND = 1
-EXHAUSTED = 2
-LIMIT = 3
-GROW = 4
 
 #: room an expansion may need in the heap (at most 9 pushes)
 _ROOM = 10
@@ -354,14 +359,18 @@ def _search_run(
     jlo, jhi = _cell_range(sy)
     ihi += 1
     jhi += 1
-    size = state[0]
-    expansions = state[1]
-    gstart = fstate[0]
+    size = state[ST_HEAP_SIZE]
+    expansions = state[ST_EXPANSIONS]
+    gstart = fstate[FS_G_START]
     stop = expansions + limit
     cap = keys.shape[0]
     status = RUNNING
     through = np.zeros(8, dtype=np.uint8)
+    # ComputeShortestPath of D* Lite (Koenig and Likhachev 2002) over the interpolated node
+    # costs, as Field D* (Ferguson and Stentz 2006) runs it:
     while True:
+        # 1. Drop stale heap entries; stop once the queue is empty or its least key reaches the
+        # start's cost plus the margin (module docstring), or the chunk is done.
         size = drop_stale(keys, ties, items, size, kc1, kc2, inq)
         if size == 0:
             status = FOUND if gstart < _INF else EXHAUSTED
@@ -376,6 +385,7 @@ def _search_run(
         if size + _ROOM > cap:
             status = GROW
             break
+        # 2. u := U.Top(); if its key is out of date (k_old < CalculateKey(u)), re-key it.
         t2 = -ties[0]
         u = items[0]
         size = heap_pop(keys, ties, items, size)
@@ -393,6 +403,8 @@ def _search_run(
             continue
         expansions += 1
         if gu > ru:
+            # 3. Over-consistent: g(u) = rhs(u); lower rhs of each usable neighbour through the
+            # two edges that end at u, and UpdateVertex it.
             g[u] = ru
             inq[u] = 0
             for k in range(8):
@@ -406,8 +418,9 @@ def _search_run(
                         m, WN, sx, sy, hw, km, g, rhs, kc1, kc2, inq, keys, ties, items, size
                     )
         else:
-            # The neighbours whose rhs may have come through u (value via u with the old g
-            # reaches their rhs) are re-evaluated in full once g[u] is raised.
+            # 4. Under-consistent: g(u) = inf; the neighbours whose rhs may have come through u
+            # (value via u with the old g reaches their rhs) are re-evaluated in full, then u
+            # itself (UpdateVertex).
             for k in range(8):
                 m = u + nb[k]
                 through[k] = 0
@@ -430,14 +443,15 @@ def _search_run(
             size = _update_vertex(
                 u, WN, sx, sy, hw, km, g, rhs, kc1, kc2, inq, keys, ties, items, size
             )
+        # 5. A corner of the start's cell(s) changed: recompute the start's interpolated cost.
         if ilo <= uu <= ihi and jlo <= v <= jhi:
             gstart = point_step(
                 cell, g, WN, sx, sy, gx, gy, s1, s2, cc, cb, cf, s1x, s1y, s2x, s2y
             )[0]
-    state[0] = size
-    state[1] = expansions
-    state[2] = status
-    fstate[0] = gstart
+    state[ST_HEAP_SIZE] = size
+    state[ST_EXPANSIONS] = expansions
+    state[ST_STATUS] = status
+    fstate[FS_G_START] = gstart
 
 
 @njit(cache=True, nogil=True)
@@ -479,9 +493,10 @@ def search(
     margin : float
         :func:`.field_dstar.start_margin` of the start.
     g, rhs, kc1, kc2, inq : search state, shape (N,)
-    keys, ties, items : the lazy heap, ``state[0]`` entries.
-    state : int64 array, shape (3,)
-        ``[heap size, expansions, status]``; FOUND, EXHAUSTED or LIMIT.
+    keys, ties, items : the lazy heap, ``state[ST_HEAP_SIZE]`` entries.
+    state : int64 array, shape (N_STATE,)
+        ``[heap size, expansions, -1 (no best node), status]`` (:mod:`.protocol`); FOUND,
+        EXHAUSTED or LIMIT.
     fstate : float64 array, shape (1,)
         ``[start's cost]``: pass :func:`.field_dstar.start_cost` of the current ``g``; kept up
         to date as the start's corners change.
@@ -492,7 +507,7 @@ def search(
     (keys, ties, items)
         The heap arrays (new ones when it grew).
     """
-    stop = state[1] + limit
+    stop = state[ST_EXPANSIONS] + limit
     while True:
         _search_run(
             cell,
@@ -516,9 +531,11 @@ def search(
             items,
             state,
             fstate,
-            stop - state[1],
+            stop - state[ST_EXPANSIONS],
         )
-        if state[2] != GROW:
+        if state[ST_STATUS] != GROW:
             return keys, ties, items
-        keys, ties, items, size = queue_reserve(keys, ties, items, state[0], kc1, kc2, inq, _ROOM)
-        state[0] = size
+        keys, ties, items, size = queue_reserve(
+            keys, ties, items, state[ST_HEAP_SIZE], kc1, kc2, inq, _ROOM
+        )
+        state[ST_HEAP_SIZE] = size

@@ -69,8 +69,23 @@ from numba import njit
 from .curves import dubins_distance, dubins_sample, rs_distance, rs_sample, wrap_angle
 from .footprint import first_colliding_pose, footprint_collides
 from .heap import heap_grow, heap_pop, heap_push
+from .protocol import (
+    EXHAUSTED,
+    FOUND,
+    FS_BEST_H,
+    GROW,
+    LIMIT,
+    OCT,
+    RUNNING,
+    SQRT2,
+    ST_EXPANSIONS,
+    ST_HEAP_SIZE,
+    ST_NODE,
+    ST_STATUS,
+)
 from .segment import segment_cost
 
+# The status codes are those of :mod:`.protocol`, re-exported here for the adapter.
 __all__ = [
     "EXHAUSTED",
     "FOUND",
@@ -79,46 +94,41 @@ __all__ = [
     "REACHED_SHOT",
     "REACHED_TOLERANCE",
     "backward_value",
+    "curve_heuristic",
     "extract_poses",
     "hash_new",
+    "hash_rehash",
+    "hash_slot",
     "hybrid_search",
     "smooth_segment",
 ]
 
 _INF = np.inf
 _TWO_PI = 2.0 * math.pi
-SQRT2 = 1.4142135623730951
-OCT = SQRT2 - 1.0
-
-#: status codes (``state[S_STATUS]``)
-RUNNING = 0
-FOUND = 1
-EXHAUSTED = 2
-LIMIT = 3
-GROW = 4
 
 #: how the goal was reached (``state[S_REACHED]``)
 REACHED_TOLERANCE = 1
 REACHED_SHOT = 2
 
-# int64 state slots
-S_HEAP = 0
-S_NODES = 1
-S_EXP = 2
-S_STATUS = 3
-S_BEST = 4
-S_FOUND = 5
-S_REACHED = 6
-S_SINCE = 7
-S_HASH = 8
-S_SHOTS = 9
-S_BSIZE = 10
-S_BSTATUS = 11
-S_BEXP = 12
-N_STATE = 13
+# int64 state slots: the shared ones of :mod:`.protocol` (status codes there too), then this
+# kernel's own
+S_HEAP = ST_HEAP_SIZE
+S_EXP = ST_EXPANSIONS
+S_BEST = ST_NODE
+S_STATUS = ST_STATUS
+S_NODES = ST_STATUS + 1  # nodes in the node arrays
+S_FOUND = ST_STATUS + 2  # the node that reached the goal (when FOUND)
+S_REACHED = ST_STATUS + 3  # REACHED_TOLERANCE or REACHED_SHOT (when FOUND)
+S_SINCE = ST_STATUS + 4  # expansions since the last analytic shot
+S_HASH = ST_STATUS + 5  # entries in the bucket hash table
+S_SHOTS = ST_STATUS + 6  # analytic shots tried
+S_BSIZE = ST_STATUS + 7
+S_BSTATUS = ST_STATUS + 8
+S_BEXP = ST_STATUS + 9
+N_STATE = ST_STATUS + 10
 
 # float64 state slots
-F_BEST_H = 0
+F_BEST_H = FS_BEST_H
 F_SHOT_YAW = 1
 F_SHOT_COST = 2
 N_FSTATE = 3
@@ -156,10 +166,11 @@ I_TARGET = 5  # padded flat index of the start cell (ordering of the lazy search
 I_STRAIGHT = 6  # steering index of the straight primitive
 N_IPARAMS = 7
 
-#: bstate slots of the lazy backward search
-B_SIZE = 0
-B_STATUS = 1
-B_EXP = 2
+#: bstate slots of the lazy backward search (the shared layout of :mod:`.protocol`; seed it with
+#: ``protocol.new_state(1)``)
+B_SIZE = ST_HEAP_SIZE
+B_EXP = ST_EXPANSIONS
+B_STATUS = ST_STATUS
 
 _HASH_MUL = 2654435761
 
@@ -172,7 +183,7 @@ def hash_new(capacity: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _slot(hkeys, key):
+def hash_slot(hkeys, key):
     """Slot of ``key`` in the table, or the empty slot where it would go (linear probing)."""
     mask = hkeys.shape[0] - 1
     # 27 bits of the mixed key times a 32-bit odd constant stays below 2**59: no overflow, so
@@ -193,7 +204,7 @@ def hash_rehash(hkeys, hvals, capacity):
     for i in range(hkeys.shape[0]):
         k = hkeys[i]
         if k != -1:
-            s = _slot(nk, k)
+            s = hash_slot(nk, k)
             nk[s] = k
             nv[s] = hvals[i]
     return nk, nv
@@ -288,7 +299,7 @@ def _curve_distance(x, y, yaw, gx, gy, gyaw, radius, rs):
 
 
 @njit(cache=True, nogil=True)
-def _h_curve(x, y, yaw, fp, ip):
+def curve_heuristic(x, y, yaw, fp, ip):
     """Curve part of the heuristic: least curve length to the goal (cells), unweighted."""
     mode = ip[I_MODE]
     gx = fp[P_GX]
@@ -482,7 +493,10 @@ def _run(
     shot_cost = 0.0
     reached = 0
     found = -1
+    # The search of Dolgov et al. 2010 (section 2), over (cell, heading bin) buckets:
     while True:
+        # 1. Stop when the open list is empty (no path), the chunk is done, or the node arrays,
+        # hash table or heap need room (the adapter grows them and calls again).
         if size == 0:
             status = EXHAUSTED
             break
@@ -492,11 +506,13 @@ def _run(
         if size + P + 1 > kcap or nn + P > ncap or 2 * (hcount + P) > hcap:
             status = GROW
             break
+        # 2. Pop the node of least f; skip stale entries.
         node = items[0]
         key = keys[0]
         size = heap_pop(keys, ties, items, size)
         if nclosed[node] != 0 or key != nfs[node]:
             continue  # expanded already, or a stale entry of a state replaced in its bucket
+        # 3. Close its bucket, track the best node, and test the goal tolerance.
         nclosed[node] = 1
         exps += 1
         x = nxs[node]
@@ -516,6 +532,8 @@ def _run(
             found = node
             reached = REACHED_TOLERANCE
             break
+        # 4. Analytic expansion: every ``interval`` expansions, try the Dubins / Reeds-Shepp
+        # shot to the goal pose; a collision-free (and cheap enough) shot ends the search.
         if ip[I_ANALYTIC] != 0:
             since += 1
             d = math.hypot(fp[P_GX] - x, fp[P_GY] - y)
@@ -533,7 +551,8 @@ def _run(
                     shot_yaw = syaw
                     shot_cost = scost
                     break
-        # successors: bucket test, footprint at every sample (end pose first), cost
+        # 5. Successors (one per motion primitive): bucket test (closed buckets prune),
+        # footprint at every sample (end pose first), penalised cost.
         nc = 0
         for p in range(P):
             ex = x + pdx[k, p]
@@ -546,7 +565,7 @@ def _run(
             if ek < 0:
                 ek += nh
             bucket = (np.int64(cy) * nxm + cx) * nh + ek
-            s = _slot(hkeys, bucket)
+            s = hash_slot(hkeys, bucket)
             exist = hvals[s] if hkeys[s] == bucket else -1
             if exist >= 0 and nclosed[exist] != 0:
                 continue
@@ -597,12 +616,14 @@ def _run(
             c_b[nc] = bucket
             c_g[nc] = ng
             nc += 1
+        # 6. Heuristic of each survivor, max(h_curve, h_2d) (module docstring); the bucket keeps
+        # the cheaper state, pushed with f = g + w h.
         for i in range(nc):
             ex = c_x[i]
             ey = c_y[i]
             ek = c_k[i]
             eyaw = wrap_angle(ek * D + delta)
-            hn = _h_curve(ex, ey, eyaw, fp, ip) * minc
+            hn = curve_heuristic(ex, ey, eyaw, fp, ip) * minc
             if h2d_mode != 0:
                 cx = int(ex)
                 cy = int(ey)
@@ -628,7 +649,7 @@ def _run(
                 off = math.hypot(ex - (cx + 0.5), ey - (cy + 0.5))
                 hn = max(hn, scale * v - minc * (off + goal_off))
             bucket = c_b[i]
-            s = _slot(hkeys, bucket)
+            s = hash_slot(hkeys, bucket)
             if hkeys[s] == bucket:
                 q = hvals[s]
                 if nclosed[q] != 0 or c_g[i] >= ngs[q]:

@@ -32,13 +32,23 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .astar import EXHAUSTED, FOUND, GROW, LIMIT, RUNNING
 from .heap import heap_grow, heap_pop, heap_push
+from .protocol import (
+    EXHAUSTED,
+    FOUND,
+    FS_BEST_H,
+    GROW,
+    LIMIT,
+    OCT,
+    RUNNING,
+    SQRT2,
+    ST_EXPANSIONS,
+    ST_HEAP_SIZE,
+    ST_NODE,
+    ST_STATUS,
+)
 
 __all__ = ["extract_jps_path", "jps_search"]
-
-SQRT2 = 1.4142135623730951
-OCT = SQRT2 - 1.0
 
 
 @njit(cache=True, nogil=True)
@@ -118,16 +128,17 @@ def _jps_search_run(
     closed_tag = open_tag + 1
     gy0 = goal // W
     gx0 = goal - gy0 * W
-    size = state[0]
-    expansions = state[1]
-    best = state[2]
-    best_h = fstate[0]
+    size = state[ST_HEAP_SIZE]
+    expansions = state[ST_EXPANSIONS]
+    best = state[ST_NODE]
+    best_h = fstate[FS_BEST_H]
     stop = expansions + limit
     status = RUNNING
     cap = keys.shape[0]
     sdx = np.empty(8, dtype=np.int64)
     sdy = np.empty(8, dtype=np.int64)
     while True:
+        # 1. Stop when the open list is empty (no path), the chunk is done, or the heap is full.
         if size == 0:
             status = EXHAUSTED
             break
@@ -138,11 +149,13 @@ def _jps_search_run(
             # An expansion pushes at most 8 entries: let the driver grow the heap and resume.
             status = GROW
             break
+        # 2. Pop the open jump point of least f; skip stale entries.
         p = items[0]
         fp = keys[0]
         size = heap_pop(keys, ties, items, size)
         if stamp[p] == closed_tag:
             continue
+        # 3. Close it, track the best node, and stop at the goal.
         stamp[p] = closed_tag
         expansions += 1
         gp = g[p]
@@ -157,7 +170,8 @@ def _jps_search_run(
             break
         py = p // W
         px = p - py * W
-        # Successor directions: all 8 at the start, else natural + forced from the travel direction.
+        # 4. Prune (Harabor and Grastien 2011): successor directions are all 8 at the start, else
+        # the natural and forced ones of the travel direction.
         ns = 0
         par = parent[p]
         if par < 0:
@@ -202,6 +216,7 @@ def _jps_search_run(
                         sdx[ns + 1] = s
                         sdy[ns + 1] = ddy
                         ns += 2
+        # 5. Jump: scan each direction to its jump point and relax it (g + run length).
         for i in range(ns):
             ex = sdx[i]
             ey = sdy[i]
@@ -234,11 +249,11 @@ def _jps_search_run(
             else:
                 h = ay + OCT * ax
             size = heap_push(keys, ties, items, size, ng + hweight * h, ng, jp)
-    state[0] = size
-    state[1] = expansions
-    state[2] = best
-    state[3] = status
-    fstate[0] = best_h
+    state[ST_HEAP_SIZE] = size
+    state[ST_EXPANSIONS] = expansions
+    state[ST_NODE] = best
+    state[ST_STATUS] = status
+    fstate[FS_BEST_H] = best_h
 
 
 @njit(cache=True, nogil=True)
@@ -279,7 +294,7 @@ def jps_search(
     (keys, ties, items)
         The heap arrays (grown if needed).
     """
-    stop = state[1] + limit
+    stop = state[ST_EXPANSIONS] + limit
     while True:
         _jps_search_run(
             free,
@@ -295,13 +310,13 @@ def jps_search(
             items,
             state,
             fstate,
-            stop - state[1],
+            stop - state[ST_EXPANSIONS],
         )
-        if state[3] != GROW:
+        if state[ST_STATUS] != GROW:
             return keys, ties, items
         # Growing here, outside the search loop, keeps the loop free of array re-binding, which
         # measured 2-3x slower.
-        keys, ties, items = heap_grow(keys, ties, items, state[0])
+        keys, ties, items = heap_grow(keys, ties, items, state[ST_HEAP_SIZE])
 
 
 @njit(cache=True, nogil=True)

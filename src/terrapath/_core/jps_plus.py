@@ -52,8 +52,8 @@ The search is bound by cache misses, not arithmetic, so its data are laid out fo
   query; the caller cycles ``tag`` through 2, 4, ..., 254 and clears ``seen`` on wrap-around. It is
   a quarter of the map in bytes, so closed-cell tests mostly hit cache.
 * ``nodes`` holds one 16-byte record per cell, ``(g, parent)``: a relaxation touches one line.
-* The open list is a radix heap (Ahuja, Mehlhorn, Orlin and Tarjan 1990) on
-  ``int64(f * KEY_SCALE)``: with the consistent octile heuristic the popped keys never decrease,
+* The open list is the radix heap of :mod:`.radix_queue` (Ahuja, Mehlhorn, Orlin and Tarjan
+  1990) on ``int64(f * KEY_SCALE)``: with the consistent octile heuristic the popped keys never decrease,
   a push is O(1) and a pop amortised O(1) on these keys, against O(log n) for a d-ary heap.
   Each entry carries the node's ``g`` and its travel direction, so an expansion needs no record
   read; a successor whose key does not exceed the last popped key (f unchanged, the common case
@@ -65,8 +65,8 @@ faster (4.0-4.7 ms against 8.3-9.0 ms per query) than the same search on separat
 stamp arrays with the 4-ary heap of :mod:`.heap`; replayed alone, that heap took 3.1 ms of the
 work and the radix heap 1.2 ms.
 
-Costs are in steps (cell units of a cost-1 map); chunked limits and status codes are those of
-:mod:`.astar`.
+Costs are in steps (cell units of a cost-1 map); chunked limits, the state layout and the status
+codes are the kernel protocol of :mod:`.protocol`.
 """
 
 from __future__ import annotations
@@ -74,10 +74,25 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .astar import EXHAUSTED, FOUND, GROW, LIMIT, RUNNING
+from .protocol import (
+    EXHAUSTED,
+    FOUND,
+    FS_BEST_H,
+    GROW,
+    LIMIT,
+    OCT,
+    RUNNING,
+    SQRT2,
+    ST_EXPANSIONS,
+    ST_HEAP_SIZE,
+    ST_NODE,
+    ST_RQ_LAST,
+    ST_RQ_TOP,
+    ST_STATUS,
+)
+from .radix_queue import FREE_LIST, KEY_SCALE, rq_grow, rq_push, rq_refill
 
 __all__ = [
-    "KEY_SCALE",
     "MAX_CELLS",
     "NODE_DTYPE",
     "SAT_NEG",
@@ -87,11 +102,7 @@ __all__ = [
     "jps_plus_search",
     "jps_plus_start",
     "nodes_new",
-    "queue_new",
 ]
-
-SQRT2 = 1.4142135623730951
-OCT = SQRT2 - 1.0
 
 #: Saturated table entries (int8): "the next SAT_STEP cells of the run are free and not jump
 #: points; read on from there", with the sign of the true distance (a jump point further on, or
@@ -99,13 +110,9 @@ OCT = SQRT2 - 1.0
 SAT_POS = 127
 SAT_NEG = -128
 SAT_STEP = 126
-#: Queue keys are ``int64(f * KEY_SCALE)``: exact order down to 2**-32 steps, no overflow below
-#: f = 2**31 steps, which no path on a map of at most MAX_CELLS cells reaches.
-KEY_SCALE = 4294967296.0
-#: Largest padded map: queue items pack ``cell << 4 | direction`` into an int32.
+#: Largest padded map: queue items pack ``cell << 4 | direction`` into an int32. Queue keys are
+#: ``int64(f * KEY_SCALE)`` (:mod:`.radix_queue`): no path on such a map reaches f = 2**31 steps.
 MAX_CELLS = 1 << 27
-#: ``heads[0..64]`` are the radix buckets, ``heads[_FREE]`` the free list of the entry pool.
-_FREE = 65
 #: Direction code of the start (expands all 8 directions).
 _START = 8
 #: Per-cell search record, 16 bytes (aligned): cost so far in steps and the previous jump point.
@@ -115,22 +122,6 @@ NODE_DTYPE = np.dtype([("g", np.float64), ("parent", np.int32)], align=True)
 def nodes_new(n: int) -> np.ndarray:
     """Search records for ``n`` padded cells (valid only where ``seen`` says so; pages untouched)."""
     return np.zeros(n, dtype=NODE_DTYPE)
-
-
-def queue_new(capacity: int) -> tuple[np.ndarray, ...]:
-    """Empty radix-queue arrays ``(keys int64, g float64, items int32, next int32, heads int32)``.
-
-    ``items`` packs ``cell << 4 | travel direction``; ``heads`` holds the 65 bucket lists and the
-    free list of the entry pool (-1 = empty).
-    """
-    capacity = max(int(capacity), 16)
-    return (
-        np.empty(capacity, dtype=np.int64),
-        np.empty(capacity, dtype=np.float64),
-        np.empty(capacity, dtype=np.int32),
-        np.empty(capacity, dtype=np.int32),
-        np.full(_FREE + 1, -1, dtype=np.int32),
-    )
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -257,79 +248,6 @@ def _straight_target(table, c, cx, cy, k, dx, dy, d, gx, gy, goal):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _bit_length(x):
-    """Number of significant bits of ``x > 0`` (binary search; numba has no portable clz)."""
-    n = 0
-    if x >> 32:
-        x >>= 32
-        n += 32
-    if x >> 16:
-        x >>= 16
-        n += 16
-    if x >> 8:
-        x >>= 8
-        n += 8
-    if x >> 4:
-        x >>= 4
-        n += 4
-    if x >> 2:
-        x >>= 2
-        n += 2
-    if x >> 1:
-        x >>= 1
-        n += 1
-    return n + x
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _rq_push(rk, rg, ri, rn, heads, top, last, key, gq, item):
-    """Insert an entry into the radix queue; returns the new bump pointer ``top``."""
-    e = heads[_FREE]
-    if e >= 0:
-        heads[_FREE] = rn[e]
-    else:
-        e = top
-        top += 1
-    rk[e] = key
-    rg[e] = gq
-    ri[e] = item
-    # Keys at or below the last extracted key are (up to rounding) equal to it: bucket 0, LIFO.
-    b = 0 if key <= last else _bit_length(key ^ last)
-    rn[e] = heads[b]
-    heads[b] = e
-    return top
-
-
-@njit(cache=True, nogil=True)
-def _rq_refill(rk, rn, heads):
-    """Bucket 0 is empty: move the smallest key of the first non-empty bucket up (returns it).
-
-    The caller guarantees the queue is not empty. Every entry of bucket ``b`` shares the bits of
-    ``last`` above bit ``b - 1``, so once ``last`` becomes their minimum each lands in a lower
-    bucket: an entry moves at most 64 times in all (Ahuja, Mehlhorn, Orlin and Tarjan 1990).
-    """
-    b = 1
-    while heads[b] < 0:
-        b += 1
-    e = heads[b]
-    m = rk[e]
-    while e >= 0:
-        if rk[e] < m:
-            m = rk[e]
-        e = rn[e]
-    e = heads[b]
-    heads[b] = -1
-    while e >= 0:
-        nx = rn[e]
-        x = rk[e] ^ m
-        bb = 0 if x == 0 else _bit_length(x)
-        rn[e] = heads[bb]
-        heads[bb] = e
-        e = nx
-    return m
-
-
-@njit(cache=True, nogil=True, inline="always")
 def _relax(
     nodes,
     seen,
@@ -391,7 +309,7 @@ def _relax(
     r["g"] = ng
     r["parent"] = p
     key = np.int64((ng + h) * KEY_SCALE)
-    return _rq_push(rk, rg, ri, rn, heads, top, last, key, ng, np.int32((q << 4) | kq)), 1
+    return rq_push(rk, rg, ri, rn, heads, top, last, key, ng, np.int32((q << 4) | kq)), 1
 
 
 @njit(cache=True, nogil=True)
@@ -404,12 +322,12 @@ def _jps_plus_run(
     H = free.shape[0] // W
     gy = goal // W
     gx = goal - gy * W
-    count = state[0]
-    expansions = state[1]
-    best = state[2]
-    top = state[4]
-    last = state[5]
-    best_h = fstate[0]
+    count = state[ST_HEAP_SIZE]
+    expansions = state[ST_EXPANSIONS]
+    best = state[ST_NODE]
+    top = state[ST_RQ_TOP]
+    last = state[ST_RQ_LAST]
+    best_h = fstate[FS_BEST_H]
     stop = expansions + limit
     status = RUNNING
     cap = rk.shape[0]
@@ -421,6 +339,7 @@ def _jps_plus_run(
     kdx = np.array([1, -1, 0, 0, 1, -1, 1, -1], dtype=np.int64)
     kdy = np.array([0, 0, 1, -1, 1, 1, -1, -1], dtype=np.int64)
     while True:
+        # 1. Stop when the queue is empty (no path), the chunk is done, or the queue needs room.
         if count == 0:
             status = EXHAUSTED
             break
@@ -430,17 +349,19 @@ def _jps_plus_run(
         if cap - count < reserve:
             status = GROW
             break
+        # 2. Pop the entry of least f (radix queue, module docstring); skip stale entries.
         if heads[0] < 0:
-            last = _rq_refill(rk, rn, heads)
+            last = rq_refill(rk, rn, heads)
         e = heads[0]
         heads[0] = rn[e]
-        rn[e] = heads[_FREE]
-        heads[_FREE] = e
+        rn[e] = heads[FREE_LIST]
+        heads[FREE_LIST] = e
         count -= 1
         item = np.int64(ri[e])
         p = item >> 4
         if seen[p] == closed8:
             continue  # a stale entry: the node was closed with a smaller g
+        # 3. Close it, track the best node, and stop at the goal.
         seen[p] = closed8
         expansions += 1
         gp = rg[e]
@@ -458,8 +379,9 @@ def _jps_plus_run(
             best_h = 0.0
             status = FOUND
             break
-        # Successor directions from the travel direction into p: all 8 at the start; natural
-        # plus forced after a straight move; natural after a diagonal one.
+        # 4. Prune (Harabor and Grastien 2011): successor directions from the travel direction
+        # into p: all 8 at the start; natural plus forced after a straight move; natural after a
+        # diagonal one.
         ns = 0
         if kin == _START:
             for k in range(8):
@@ -501,6 +423,7 @@ def _jps_plus_run(
             dx = kdx[k]
             dy = kdy[k]
             if k < 4:
+                # 5a. Straight: jump by the table (or to the goal) and relax that jump point.
                 q, n = _straight_target(table, p, px, py, k, dx, dy, dx + dy * W, gx, gy, goal)
                 if q >= 0:
                     top, pushed = _relax(
@@ -529,8 +452,9 @@ def _jps_plus_run(
                     )
                     count += pushed
                 continue
-            # Diagonal run: visit every diagonal jump point (and the cell on the goal's row or
-            # column) and push the straight jump points found from there, with parent p.
+            # 5b. Diagonal run (intermediate pruning, Harabor and Grastien 2014): visit every
+            # diagonal jump point (and the cell on the goal's row or column) and push the
+            # straight jump points found from there, with parent p.
             kh = 0 if dx > 0 else 1
             kv = 2 if dy > 0 else 3
             dd = dx + dy * W
@@ -645,13 +569,13 @@ def _jps_plus_run(
                         lg,
                     )
                     count += pushed
-    state[0] = count
-    state[1] = expansions
-    state[2] = best
-    state[3] = status
-    state[4] = top
-    state[5] = last
-    fstate[0] = best_h
+    state[ST_HEAP_SIZE] = count
+    state[ST_EXPANSIONS] = expansions
+    state[ST_NODE] = best
+    state[ST_STATUS] = status
+    state[ST_RQ_TOP] = top
+    state[ST_RQ_LAST] = last
+    fstate[FS_BEST_H] = best_h
 
 
 @njit(cache=True, nogil=True)
@@ -659,9 +583,9 @@ def jps_plus_start(start, goal, W, nodes, seen, tag, rk, rg, ri, rn, heads, stat
     """Reset the queue and the search state for a query from ``start`` to ``goal``.
 
     Marks ``start`` open (``seen[start] = tag``) with ``g = 0`` and no parent, empties the queue
-    and puts the start in it, and fills ``state`` (int64, shape (6,)) with ``[queue entries,
-    expansions, best node, status, bump pointer, last key]`` and ``fstate`` (float64, shape (1,))
-    with ``[octile distance of the best node to the goal]``.
+    and puts the start in it, and fills ``state`` (int64, shape (N_STATE_RQ,), the layout of
+    :mod:`.protocol`: ``[queue entries, expansions, best node, status, bump pointer, last key]``)
+    and ``fstate`` (float64, shape (1,)) with ``[octile distance of the best node to the goal]``.
     """
     if nodes.shape[0] > MAX_CELLS:
         raise ValueError("jps_plus_start: the map has more than 2**27 padded cells")
@@ -681,28 +605,13 @@ def jps_plus_start(start, goal, W, nodes, seen, tag, rk, rg, ri, rn, heads, stat
     ri[0] = np.int32((start << 4) | _START)
     rn[0] = -1
     heads[0] = 0
-    state[0] = 1
-    state[1] = 0
-    state[2] = start
-    state[3] = RUNNING
-    state[4] = 1
-    state[5] = key
-    fstate[0] = np.inf
-
-
-@njit(cache=True, nogil=True)
-def _grow(rk, rg, ri, rn, top):
-    """Copies of the queue's entry pool with twice the capacity (the first ``top`` entries kept)."""
-    cap = 2 * rk.shape[0]
-    nk = np.empty(cap, dtype=np.int64)
-    ng = np.empty(cap, dtype=np.float64)
-    ni = np.empty(cap, dtype=np.int32)
-    nn = np.empty(cap, dtype=np.int32)
-    nk[:top] = rk[:top]
-    ng[:top] = rg[:top]
-    ni[:top] = ri[:top]
-    nn[:top] = rn[:top]
-    return nk, ng, ni, nn
+    state[ST_HEAP_SIZE] = 1
+    state[ST_EXPANSIONS] = 0
+    state[ST_NODE] = start
+    state[ST_STATUS] = RUNNING
+    state[ST_RQ_TOP] = 1
+    state[ST_RQ_LAST] = key
+    fstate[FS_BEST_H] = np.inf
 
 
 @njit(cache=True, nogil=True)
@@ -729,10 +638,12 @@ def jps_plus_search(
     tag : int
         Even, 2 to 254.
     rk, rg, ri, rn, heads
-        The radix queue (:func:`queue_new`), holding ``state[0]`` entries.
-    state : int64 array, shape (6,)
-        ``[queue entries, expansions, best node, status, bump pointer, last key]``; status as in
-        :mod:`.astar`, best node = the expanded node nearest the goal (octile).
+        The radix queue (:func:`.radix_queue.queue_new`), holding ``state[ST_HEAP_SIZE]``
+        entries.
+    state : int64 array, shape (N_STATE_RQ,)
+        ``[queue entries, expansions, best node, status, bump pointer, last key]`` (the layout
+        and status codes of :mod:`.protocol`), best node = the expanded node nearest the goal
+        (octile).
     fstate : float64 array, shape (1,)
         ``[octile distance of the best node to the goal]``.
     limit : int
@@ -748,7 +659,7 @@ def jps_plus_search(
     (rk, rg, ri, rn)
         The queue arrays (new, larger arrays if the queue had to grow).
     """
-    stop = state[1] + limit
+    stop = state[ST_EXPANSIONS] + limit
     while True:
         _jps_plus_run(
             free,
@@ -765,11 +676,11 @@ def jps_plus_search(
             heads,
             state,
             fstate,
-            stop - state[1],
+            stop - state[ST_EXPANSIONS],
             lm,
             lg,
         )
-        if state[3] != GROW:
+        if state[ST_STATUS] != GROW:
             return rk, rg, ri, rn
         # Growing here, outside the search loop, keeps the loop free of array re-binding.
-        rk, rg, ri, rn = _grow(rk, rg, ri, rn, state[4])
+        rk, rg, ri, rn = rq_grow(rk, rg, ri, rn, state[ST_RQ_TOP])

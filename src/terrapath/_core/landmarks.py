@@ -11,7 +11,7 @@ Landmarks are placed by farthest-point selection (the first at the free cell nea
 lower-left corner, then each at the reachable cell farthest from all chosen so far), which puts
 them on the periphery. Their distance fields are exact Dijkstra fields over the same graph as the
 searches (8-connected, no corner cutting, step lengths 1 and sqrt 2, in steps), computed with the
-radix queue of :mod:`.jps_plus` on monotone keys.
+radix queue of :mod:`.radix_queue` (the open list of :mod:`.jps_plus`) on monotone keys.
 
 Layout: ``lm[c * L + i]`` is the distance of cell ``c`` from landmark ``i`` (float64; ``inf`` where
 unreachable and on lethal cells), so one relaxation reads one contiguous block of ``8 L`` bytes.
@@ -22,37 +22,47 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .jps_plus import _FREE, KEY_SCALE, _grow, _rq_push, _rq_refill
+from .protocol import (
+    GROW,
+    N_STATE_RQ,
+    RUNNING,
+    SQRT2,
+    ST_HEAP_SIZE,
+    ST_RQ_LAST,
+    ST_RQ_TOP,
+    ST_STATUS,
+)
+from .radix_queue import FREE_LIST, KEY_SCALE, rq_grow, rq_push, rq_refill
 
 __all__ = ["build_landmarks", "uniform_distances"]
-
-SQRT2 = 1.4142135623730951
 
 
 @njit(cache=True, nogil=True)
 def _distances_run(free, W, dist, rk, rg, ri, rn, heads, state):
-    """Dijkstra loop of :func:`uniform_distances`; returns with ``state[3] = 1`` to grow the pool."""
-    count = state[0]
-    top = state[1]
-    last = state[2]
+    """Dijkstra loop of :func:`uniform_distances`; stops with GROW when the pool needs room."""
+    count = state[ST_HEAP_SIZE]
+    top = state[ST_RQ_TOP]
+    last = state[ST_RQ_LAST]
     cap = rk.shape[0]
-    state[3] = 0
+    state[ST_STATUS] = RUNNING
     while count > 0:
+        # 1. Make room (a settled cell pushes at most 8 entries), then pop the least distance.
         if cap - count < 8:
-            state[3] = 1
+            state[ST_STATUS] = GROW
             break
         if heads[0] < 0:
-            last = _rq_refill(rk, rn, heads)
+            last = rq_refill(rk, rn, heads)
         e = heads[0]
         heads[0] = rn[e]
-        rn[e] = heads[_FREE]
-        heads[_FREE] = e
+        rn[e] = heads[FREE_LIST]
+        heads[FREE_LIST] = e
         count -= 1
         p = np.int64(ri[e])
         dp = rg[e]
         if dp > dist[p]:
             continue  # stale: p was reached more cheaply since (pushes are strictly improving)
-        # 4 orthogonal moves, then the 4 diagonals, each needing both orthogonal cells free.
+        # 2. Relax the 4 orthogonal moves, then the 4 diagonals, each needing both orthogonal
+        # cells free.
         for k in range(8):
             if k < 4:
                 d = 1 if k == 0 else (-1 if k == 1 else (W if k == 2 else -W))
@@ -69,13 +79,13 @@ def _distances_run(free, W, dist, rk, rg, ri, rn, heads, state):
                 nd = dp + SQRT2
             if nd < dist[q]:
                 dist[q] = nd
-                top = _rq_push(
+                top = rq_push(
                     rk, rg, ri, rn, heads, top, last, np.int64(nd * KEY_SCALE), nd, np.int32(q)
                 )
                 count += 1
-    state[0] = count
-    state[1] = top
-    state[2] = last
+    state[ST_HEAP_SIZE] = count
+    state[ST_RQ_TOP] = top
+    state[ST_RQ_LAST] = last
 
 
 @njit(cache=True, nogil=True)
@@ -93,7 +103,7 @@ def uniform_distances(free, W, source, dist, rk, rg, ri, rn, heads):
     dist : float64 array, shape (N,)
         Output, overwritten: ``inf`` where unreachable.
     rk, rg, ri, rn, heads
-        A radix queue (:func:`terrapath._core.jps_plus.queue_new`), reused as scratch.
+        A radix queue (:func:`terrapath._core.radix_queue.queue_new`), reused as scratch.
 
     Returns
     -------
@@ -108,12 +118,15 @@ def uniform_distances(free, W, source, dist, rk, rg, ri, rn, heads):
     ri[0] = source
     rn[0] = -1
     heads[0] = 0
-    state = np.array([1, 1, 0, 0], dtype=np.int64)
+    # The protocol's layout (only the queue slots are used): one entry, bump pointer 1, last 0.
+    state = np.zeros(N_STATE_RQ, dtype=np.int64)
+    state[ST_HEAP_SIZE] = 1
+    state[ST_RQ_TOP] = 1
     while True:
         _distances_run(free, W, dist, rk, rg, ri, rn, heads, state)
-        if state[3] == 0:
+        if state[ST_STATUS] != GROW:
             return rk, rg, ri, rn
-        rk, rg, ri, rn = _grow(rk, rg, ri, rn, state[1])
+        rk, rg, ri, rn = rq_grow(rk, rg, ri, rn, state[ST_RQ_TOP])
 
 
 @njit(cache=True, nogil=True)
@@ -129,7 +142,7 @@ def build_landmarks(free, W, n_landmarks, rk, rg, ri, rn, heads):
     n_landmarks : int
         Number of landmarks ``L`` (fewer if the component of the first one has fewer cells).
     rk, rg, ri, rn, heads
-        Scratch radix queue (:func:`terrapath._core.jps_plus.queue_new`).
+        Scratch radix queue (:func:`terrapath._core.radix_queue.queue_new`).
 
     Returns
     -------

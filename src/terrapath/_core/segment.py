@@ -14,8 +14,8 @@ classic incremental form, each crossing parameter is recomputed from its line in
 crossed is counted from the integer cell indices of the two endpoints, so the walk never steps
 outside the cells the segment really touches.
 
-Cost rules (terrapath DESIGN.md section 2)
-------------------------------------------
+Cost rules (docs/conventions.md, Cost)
+--------------------------------------
 * In the interior of a cell the cell's cost counts, times the length of the piece.
 * On the edge between two cells (a segment lying exactly on a grid line) the cheaper of the two
   cells counts; on the map border only the inside cell exists.
@@ -67,6 +67,7 @@ __all__ = [
     "segment_cells",
     "segment_cells_capacity",
     "segment_cost",
+    "snap",
     "vertex_crosses_pinch",
 ]
 
@@ -79,8 +80,12 @@ _INF = np.inf
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _snap(v):
-    """``v`` snapped to the nearest integer if it lies within ``SNAP_CELLS`` of it."""
+def snap(v):
+    """``v`` snapped to the nearest integer if it lies within ``SNAP_CELLS`` of it.
+
+    Every kernel that tests whether a point lies on a grid line or corner snaps it first, so
+    they all agree with the segment walk.
+    """
     if not abs(v) < 1e15:  # NaN, inf and huge values stay as they are (and fail the map test)
         return v
     r = math.floor(v + 0.5)
@@ -191,10 +196,10 @@ def _walk(cost, x0, y0, x1, y1, out_ix, out_iy, out_len):
         short (nothing beyond their capacity is written).
     """
     ny, nx = cost.shape
-    x0 = _snap(x0)
-    y0 = _snap(y0)
-    x1 = _snap(x1)
-    y1 = _snap(y1)
+    x0 = snap(x0)
+    y0 = snap(y0)
+    x1 = snap(x1)
+    y1 = snap(y1)
     # The map is convex: the segment stays on it iff both endpoints do (NaN fails too).
     if not (0.0 <= x0 <= nx and 0.0 <= y0 <= ny and 0.0 <= x1 <= nx and 0.0 <= y1 <= ny):
         return _INF, -1
@@ -433,11 +438,11 @@ def _polyline(cost, xs, ys):
     have_dir = False
     ax = 0.0
     ay = 0.0
-    px = _snap(xs[0])
-    py = _snap(ys[0])
+    px = snap(xs[0])
+    py = snap(ys[0])
     for i in range(1, n):
-        qx = _snap(xs[i])
-        qy = _snap(ys[i])
+        qx = snap(xs[i])
+        qy = snap(ys[i])
         bx = qx - px
         by = qy - py
         if bx == 0.0 and by == 0.0:

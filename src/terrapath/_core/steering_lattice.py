@@ -23,7 +23,7 @@ Steps and costs
 ---------------
 The successors of a state with direction ``d`` are ``succ[d, :succ_n[d]]`` (precomputed by the
 caller: the directions within the steering limit of ``d``), so the loop does no trigonometry.
-A step is taken only if its segment is free under the DESIGN.md blocking rule
+A step is taken only if its segment is free under the blocking rule (docs/conventions.md, Cost)
 (:func:`terrapath._core.segment.segment_cost` is finite) and, when it starts on a pinch corner,
 if the turn there does not squeeze between the two lethal cells (the vertex rule of
 :func:`terrapath._core.segment.polyline_cost`). Its cost is the exact line integral of cell cost
@@ -59,8 +59,24 @@ import numpy as np
 from numba import njit
 
 from .heap import heap_grow, heap_pop, heap_push
-from .segment import SNAP_CELLS, _snap, pinch_corner, segment_cost, vertex_crosses_pinch
+from .protocol import (
+    EXHAUSTED,
+    FOUND,
+    FS_BEST_H,
+    FS_GOAL_G,
+    GROW,
+    LIMIT,
+    RUNNING,
+    ST_EXPANSIONS,
+    ST_GOAL_DIR,
+    ST_GOAL_PARENT,
+    ST_HEAP_SIZE,
+    ST_NODE,
+    ST_STATUS,
+)
+from .segment import SNAP_CELLS, pinch_corner, segment_cost, snap, vertex_crosses_pinch
 
+# The status codes are those of :mod:`.protocol`, re-exported here for older callers.
 __all__ = [
     "EXHAUSTED",
     "FOUND",
@@ -72,13 +88,6 @@ __all__ = [
     "lattice_search",
     "turn_bound",
 ]
-
-#: ``state[3]`` values (GROW is internal: the heap needs more room)
-RUNNING = 0
-FOUND = 1
-EXHAUSTED = 2
-LIMIT = 3
-GROW = 4
 
 _INF = np.inf
 _FSNAP = SNAP_CELLS
@@ -155,17 +164,19 @@ def _lattice_run(
     goal_item = g.shape[0]
     max_succ = succ.shape[1]
     fdelta = float(delta)
-    size = state[0]
-    expansions = state[1]
-    best = state[2]
-    goal_parent = state[4]
-    goal_dir = state[5]
-    best_h = fstate[0]
-    goal_g = fstate[1]
+    size = state[ST_HEAP_SIZE]
+    expansions = state[ST_EXPANSIONS]
+    best = state[ST_NODE]
+    goal_parent = state[ST_GOAL_PARENT]
+    goal_dir = state[ST_GOAL_DIR]
+    best_h = fstate[FS_BEST_H]
+    goal_g = fstate[FS_GOAL_G]
     stop = expansions + limit
     status = RUNNING
     cap = keys.shape[0]
+    # Best-first search over (cell, heading bin) buckets (Dolgov et al. 2010's pruning):
     while True:
+        # 1. Stop when the open list is empty (no path), the chunk is done, or the heap is full.
         if size == 0:
             status = EXHAUSTED
             break
@@ -176,6 +187,7 @@ def _lattice_run(
             # An expansion pushes at most one entry per successor plus the goal node.
             status = GROW
             break
+        # 2. Pop the least f; the goal node popped with its current g ends the search.
         b = items[0]
         fb = keys[0]
         gb = ties[0]
@@ -189,6 +201,7 @@ def _lattice_run(
             continue  # a stale goal entry (the goal was relaxed again with a smaller g)
         if stamp[b] == closed_tag or gb != g[b]:
             continue  # closed, or an entry of a state since replaced by a cheaper one
+        # 3. Close the bucket and track the best state for a partial result.
         stamp[b] = closed_tag
         expansions += 1
         hb = fb - gb
@@ -200,11 +213,11 @@ def _lattice_run(
         bj = lj[b]
         px = x0 + bi / fdelta
         py = y0 + bj / fdelta
-        # The vertex rule: a state on a pinch corner may not turn across the lethal pair there.
+        # 4. The vertex rule: a state on a pinch corner may not turn across the lethal pair there.
         pinch = 0
         if d < n_dirs:
-            sx = _snap(px)
-            sy = _snap(py)
+            sx = snap(px)
+            sy = snap(py)
             if (
                 sx == math.floor(sx)
                 and sy == math.floor(sy)
@@ -212,6 +225,9 @@ def _lattice_run(
                 and 0.0 <= sy <= ny
             ):
                 pinch = pinch_corner(cost, int(sx), int(sy))
+        # 5. Each step within the steering limit: bucket test, cost-to-go bound, segment cost;
+        # a landing within the goal disc relaxes the goal node, and the bucket keeps the
+        # cheaper state (pushed with f = g + the heuristic of the module docstring).
         for j in range(succ_n[d]):
             k = succ[d, j]
             if pinch != 0 and vertex_crosses_pinch(pinch, off_i[d], off_j[d], off_i[k], off_j[k]):
@@ -272,14 +288,14 @@ def _lattice_run(
                 if wfield * hf > hk:
                     hk = wfield * hf
             size = heap_push(keys, ties, items, size, ng + hk, ng, q)
-    state[0] = size
-    state[1] = expansions
-    state[2] = best
-    state[3] = status
-    state[4] = goal_parent
-    state[5] = goal_dir
-    fstate[0] = best_h
-    fstate[1] = goal_g
+    state[ST_HEAP_SIZE] = size
+    state[ST_EXPANSIONS] = expansions
+    state[ST_NODE] = best
+    state[ST_STATUS] = status
+    state[ST_GOAL_PARENT] = goal_parent
+    state[ST_GOAL_DIR] = goal_dir
+    fstate[FS_BEST_H] = best_h
+    fstate[FS_GOAL_G] = goal_g
 
 
 @njit(cache=True, nogil=True)
@@ -379,13 +395,13 @@ def lattice_search(
     stamp : uint32 array, shape (n_buckets,)
         ``open_tag``: seen in this query; ``open_tag + 1``: closed; anything else: unseen.
     open_tag : int
-    keys, ties, items : heap arrays (:mod:`.heap`) holding ``state[0]`` entries; the item
-        ``n_buckets`` is the goal node.
-    state : int64 array, shape (6,)
-        ``[heap size, expansions, best bucket, status, goal parent bucket, goal direction]``;
-        status is RUNNING, FOUND, EXHAUSTED or LIMIT. ``best bucket`` is the expanded state
-        nearest the goal (``n_buckets`` once found).
-    fstate : float64 array, shape (2,)
+    keys, ties, items : heap arrays (:mod:`.heap`) holding ``state[ST_HEAP_SIZE]`` entries; the
+        item ``n_buckets`` is the goal node.
+    state : int64 array, shape (N_STATE_LATTICE,)
+        ``[heap size, expansions, best bucket, status, goal parent bucket, goal direction]``
+        (:mod:`.protocol`); status is RUNNING, FOUND, EXHAUSTED or LIMIT. ``best bucket`` is the
+        expanded state nearest the goal (``n_buckets`` once found).
+    fstate : float64 array, shape (N_FSTATE_LATTICE,)
         ``[weighted heuristic of the best bucket, g of the goal node (inf until relaxed)]``.
     limit : int
         Maximum number of expansions in this call.
@@ -395,7 +411,7 @@ def lattice_search(
     (keys, ties, items)
         The heap arrays (new, larger ones if the heap had to grow).
     """
-    stop = state[1] + limit
+    stop = state[ST_EXPANSIONS] + limit
     while True:
         _lattice_run(
             cost,
@@ -434,11 +450,11 @@ def lattice_search(
             items,
             state,
             fstate,
-            stop - state[1],
+            stop - state[ST_EXPANSIONS],
         )
-        if state[3] != GROW:
+        if state[ST_STATUS] != GROW:
             return keys, ties, items
-        keys, ties, items = heap_grow(keys, ties, items, state[0])
+        keys, ties, items = heap_grow(keys, ties, items, state[ST_HEAP_SIZE])
 
 
 @njit(cache=True, nogil=True)

@@ -21,20 +21,20 @@ A best-first search on ``f = g + w h`` where ``h`` is the Euclidean distance to 
 minimum cell cost (admissible and consistent for ``w = 1``), ties to the larger ``g``. Expanding
 node ``s`` with parent ``p`` relaxes each neighbour ``q`` by the cheaper of
 
-* path 2: ``g(s) + c(s, q)`` (the lattice edge, parent ``s``), and
-* path 1: ``g(p) + c(p, q)`` (a straight shortcut from ``p``, parent ``p``),
+* path 1: ``g(s) + c(s, q)`` (the lattice edge, parent ``s``: A*'s path), and
+* path 2: ``g(p) + c(p, q)`` (a straight shortcut from ``p``, parent ``p``),
 
-where ``c`` is the exact line integral of cell cost (the one segment kernel of
-:mod:`.segment`; ``inf`` when blocked). Equal costs, within a relative ``1e-12`` for rounding,
-prefer path 1 (fewer vertices). On uniform
-maps this is Nash et al.'s Theta* (path 1 whenever there is line of sight); on weighted terrain
+(the paths are numbered as in both papers) where ``c`` is the exact line integral of cell cost
+(the one segment kernel of :mod:`.segment`; ``inf`` when blocked). Equal costs, within a relative
+``1e-12`` for rounding, prefer path 2 (fewer vertices). On uniform
+maps this is Nash et al.'s Theta* (path 2 whenever there is line of sight); on weighted terrain
 comparing both costs keeps the shortcut from driving through dear cells. A shortcut is not walked
 when its lower bound ``g(p) + min_cost |pq|`` cannot improve on the two alternatives.
 
-Lazy Theta* defers the segment walk of path 1: ``q`` is queued with the lower bound
+Lazy Theta* defers the segment walk of path 2: ``q`` is queued with the lower bound
 ``g(p) + min_cost |pq|`` (exact on uniform maps when there is line of sight), and when ``q`` is
-popped its parent is verified once ("SetVertex"): its ``g`` becomes the cheapest of the true path 1,
-the best verified value it held before the lazy update, and path 2 through each expanded
+popped its parent is verified once ("SetVertex"): its ``g`` becomes the cheapest of the true path 2,
+the best verified value it held before the lazy update, and path 1 through each expanded
 neighbour. If that is dearer than the key it was queued with, ``q`` is re-queued with its true key
 instead of expanded, so nodes are always expanded in the order of their true ``f``.
 
@@ -66,8 +66,24 @@ import numpy as np
 from numba import njit
 
 from .heap import heap_grow, heap_pop, heap_push
+from .protocol import (
+    EXHAUSTED,
+    FOUND,
+    FS_BEST_H,
+    GROW,
+    LIMIT,
+    RUNNING,
+    SQRT2,
+    ST_EXPANSIONS,
+    ST_HEAP_SIZE,
+    ST_NODE,
+    ST_REQUEUED,
+    ST_STATUS,
+    ST_WALKS,
+)
 from .segment import pinch_corner, segment_cost, vertex_crosses_pinch
 
+# The status codes are those of :mod:`.protocol`, re-exported here for older callers.
 __all__ = [
     "EXHAUSTED",
     "FOUND",
@@ -78,18 +94,10 @@ __all__ = [
     "theta_search",
 ]
 
-SQRT2 = 1.4142135623730951
 _INF = np.inf
 #: Relative slack for comparisons between a lower bound and an exact segment integral, which can
 #: differ by a few ulps on uniform maps.
 _REL = 1e-12
-
-#: ``state[3]`` values (GROW is internal: the heap needs more room)
-RUNNING = 0
-FOUND = 1
-EXHAUSTED = 2
-LIMIT = 3
-GROW = 4
 
 
 @njit(cache=True, nogil=True)
@@ -179,12 +187,12 @@ def _theta_run(
     closed_tag = open_tag + 1
     gbx0, gbx1, gby0, gby1 = box[0], box[1], box[2], box[3]
     sbx0, sbx1, sby0, sby1 = box[4], box[5], box[6], box[7]
-    size = state[0]
-    expansions = state[1]
-    best = state[2]
-    walks = state[4]
-    requeued = state[5]
-    best_h = fstate[0]
+    size = state[ST_HEAP_SIZE]
+    expansions = state[ST_EXPANSIONS]
+    best = state[ST_NODE]
+    walks = state[ST_WALKS]
+    requeued = state[ST_REQUEUED]
+    best_h = fstate[FS_BEST_H]
     stop = expansions + limit
     status = RUNNING
     cap = keys.shape[0]
@@ -194,7 +202,9 @@ def _theta_run(
     cqx = np.empty(10, dtype=np.float64)
     cqy = np.empty(10, dtype=np.float64)
     ce = np.empty(10, dtype=np.float64)
+    # The main loop of Nash et al. 2010 (Theta* and Lazy Theta*, module docstring):
     while True:
+        # 1. Stop when the open list is empty (no path), the chunk is done, or the heap is full.
         if size == 0:
             status = EXHAUSTED
             break
@@ -205,6 +215,7 @@ def _theta_run(
             # An iteration pushes at most 10 entries: let the driver grow the heap and resume.
             status = GROW
             break
+        # 2. s := open.Pop(), skipping stale entries.
         s = items[0]
         tie = ties[0]
         size = heap_pop(keys, ties, items, size)
@@ -214,7 +225,8 @@ def _theta_run(
             continue  # a stale entry: g changed since this one was pushed
         sxp, syp = _node_xy(s, Wc, snode, sx, sy, gx, gy)
         if lazy and flag[s] == 1:
-            # SetVertex: walk the deferred shortcut once, then take the cheapest verified way in.
+            # 3. (Lazy Theta*) SetVertex(s): walk the deferred shortcut once, then take the
+            # cheapest verified way in.
             p = parent[s]
             pxp, pyp = _node_xy(p, Wc, snode, sx, sy, gx, gy)
             walks += 1
@@ -224,7 +236,7 @@ def _theta_run(
             if bpar[s] >= 0 and bg[s] < bestg:
                 bestg = bg[s]
                 bestp = bpar[s]
-            # Path 2 through every expanded neighbour (the reverse edges cost the same).
+            # Path 1 through every expanded neighbour (the reverse edges cost the same).
             if s < snode:
                 base = (int(syp) + 1) * W + int(sxp) + 1
                 for k in range(8):
@@ -240,7 +252,7 @@ def _theta_run(
                             bestp = n
                     if sighted:
                         continue
-                    # The shortcut was blocked: also try path 1 through each expanded
+                    # The shortcut was blocked: also try path 2 through each expanded
                     # neighbour's parent (what Theta* would have tried when n expanded).
                     pn = parent[n]
                     if pn < 0:
@@ -304,6 +316,7 @@ def _theta_run(
                 fq = bestg + hscale * math.sqrt(hx * hx + hy * hy)
                 size = heap_push(keys, ties, items, size, fq, bestg, s)
                 continue
+        # 4. Goal test, then closed.insert(s); track the best node for a partial result.
         stamp[s] = closed_tag
         expansions += 1
         if s == gnode:
@@ -334,7 +347,8 @@ def _theta_run(
             dps = math.sqrt((sxp - pxp) ** 2 + (syp - pyp) ** 2)
             if dps > 0.0:
                 rate_ps = max(cmin, (gs - gp) / dps)
-        # Candidate successors (node, x, y, edge cost): at most 9 corners and the goal.
+        # 5. The visible neighbours of s not yet closed (node, x, y, edge cost): at most 9
+        # corners and the goal.
         nc = 0
         if s == snode:
             # The start: the corners of its cell(s), and the goal straight away.
@@ -374,11 +388,14 @@ def _theta_run(
             cqy[nc] = gy
             ce[nc] = e
             nc += 1
+        # 6. UpdateVertex(s, q) for each: the cheaper of path 1 and path 2 (module docstring);
+        # Lazy Theta* queues path 2 unverified (its SetVertex is step 3).
         for ci in range(nc):
             q = cq[ci]
             qx = cqx[ci]
             qy = cqy[ci]
-            # Path 2: along the edge from s (unless the turn at s squeezes through a pinch).
+            # Path 1 (``g2``): along the edge from s (unless the turn at s squeezes through a
+            # pinch).
             g2 = gs + ce[ci]
             if pin_s != 0 and vertex_crosses_pinch(pin_s, ax_s, ay_s, qx - sxp, qy - syp):
                 g2 = _INF
@@ -391,20 +408,20 @@ def _theta_run(
                 new_g = g2
                 new_p = s
             if p >= 0:
-                # Path 1: the shortcut from s's parent.
+                # Path 2: the shortcut from s's parent.
                 bx = qx - pxp
                 by = qy - pyp
                 if not (pin_p != 0 and vertex_crosses_pinch(pin_p, ax_p, ay_p, bx, by)):
                     dpq = math.sqrt(bx * bx + by * by)
                     lb = gp + cmin * dpq
                     lbs = lb * (1.0 - _REL)
-                    # The shortcut wins ties with path 2, including ties within rounding (a
+                    # The shortcut wins ties with path 1, including ties within rounding (a
                     # straight run split into collinear pieces sums to a few ulps more or less).
                     g2t = g2 * (1.0 + _REL)
                     if lbs < gq and lbs <= g2t:
                         if lazy and g2 < _INF:
                             # Lazy Theta*: assume line of sight, verify when q is expanded.
-                            # (When path 2 is not allowed, verify now, so that q always keeps
+                            # (When path 1 is not allowed, verify now, so that q always keeps
                             # a valid fallback through an expanded neighbour.)
                             # The estimate: the shortcut runs beside the verified segment
                             # p -> s, so assume the same cost per unit length (exact on
@@ -447,13 +464,13 @@ def _theta_run(
             hy = qy - gy
             fq = new_g + hscale * math.sqrt(hx * hx + hy * hy)
             size = heap_push(keys, ties, items, size, fq, new_g, q)
-    state[0] = size
-    state[1] = expansions
-    state[2] = best
-    state[3] = status
-    state[4] = walks
-    state[5] = requeued
-    fstate[0] = best_h
+    state[ST_HEAP_SIZE] = size
+    state[ST_EXPANSIONS] = expansions
+    state[ST_NODE] = best
+    state[ST_STATUS] = status
+    state[ST_WALKS] = walks
+    state[ST_REQUEUED] = requeued
+    fstate[FS_BEST_H] = best_h
 
 
 @njit(cache=True, nogil=True)
@@ -518,11 +535,11 @@ def theta_search(
         ``bpar < 0`` when none.
     open_tag : int
         This query's "seen" stamp.
-    keys, ties, items : heap arrays (:mod:`.heap`) holding ``state[0]`` entries.
-    state : int64 array, shape (6,)
-        ``[heap size, expansions, best node, status, segment walks, re-queued nodes]``; status is
-        RUNNING, FOUND, EXHAUSTED or LIMIT. ``best node`` is the expanded node nearest the goal
-        (the goal node when found).
+    keys, ties, items : heap arrays (:mod:`.heap`) holding ``state[ST_HEAP_SIZE]`` entries.
+    state : int64 array, shape (N_STATE_THETA,)
+        ``[heap size, expansions, best node, status, segment walks, re-queued nodes]``
+        (:mod:`.protocol`); status is RUNNING, FOUND, EXHAUSTED or LIMIT. ``best node`` is the
+        expanded node nearest the goal (the goal node when found).
     fstate : float64 array, shape (1,)
         ``[Euclidean distance of the best node to the goal]``.
     limit : int
@@ -533,7 +550,7 @@ def theta_search(
     (keys, ties, items)
         The heap arrays (new, larger ones if the heap had to grow).
     """
-    stop = state[1] + limit
+    stop = state[ST_EXPANSIONS] + limit
     while True:
         _theta_run(
             cost,
@@ -560,12 +577,12 @@ def theta_search(
             items,
             state,
             fstate,
-            stop - state[1],
+            stop - state[ST_EXPANSIONS],
         )
-        if state[3] != GROW:
+        if state[ST_STATUS] != GROW:
             return keys, ties, items
         # Growing outside the search loop keeps the loop free of array re-binding.
-        keys, ties, items = heap_grow(keys, ties, items, state[0])
+        keys, ties, items = heap_grow(keys, ties, items, state[ST_HEAP_SIZE])
 
 
 @njit(cache=True, nogil=True, inline="always")

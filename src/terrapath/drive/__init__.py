@@ -1,4 +1,4 @@
-"""On-line driving: simulate the vehicle, discover obstacles, re-plan while driving (issue 5).
+"""On-line driving: simulate the vehicle, discover obstacles, re-plan while driving.
 
 ``drive(scenario, replanner="incremental", seed=0, **options) -> DriveLog`` in
 :mod:`.simulator`; the options dataclasses in :mod:`.options`; the tracker, sensor and
@@ -12,6 +12,7 @@ import sys
 import types
 from typing import Any
 
+from ..types import ScenarioLike
 from .log import DriveLog, ReplanRecord
 from .options import (
     DriveOptions,
@@ -36,7 +37,7 @@ __all__ = [
 
 
 def drive(
-    scenario: Any, replanner: str | None = None, seed: int | None = None, **options: Any
+    scenario: ScenarioLike, replanner: str | None = None, seed: int | None = None, **options: Any
 ) -> DriveLog:
     """See :func:`terrapath.drive.simulator.drive`."""
     from .simulator import drive as _drive
@@ -49,12 +50,16 @@ class _CallableModule(types.ModuleType):
 
     Python binds a subpackage to its parent's attribute of the same name on import, so a function
     ``terrapath.drive`` would be replaced by this module whenever ``terrapath.drive.*`` is
-    imported. Making the module callable keeps ``tp.drive(...)`` (DESIGN.md section 3) working
+    imported. Making the module callable keeps ``tp.drive(...)`` (docs/design-notes.md) working
     however the package was imported.
     """
 
     def __call__(
-        self, scenario: Any, replanner: str | None = None, seed: int | None = None, **options: Any
+        self,
+        scenario: ScenarioLike,
+        replanner: str | None = None,
+        seed: int | None = None,
+        **options: Any,
     ) -> DriveLog:
         return drive(scenario, replanner, seed, **options)
 

@@ -30,7 +30,7 @@ import numpy as np
 from ..errors import InvalidParameter
 from ..maps.grid import GridMap
 
-__all__ = ["OUTCOMES", "DriveLog", "ReplanRecord"]
+__all__ = ["OUTCOMES", "DriveLog", "ReplanRecord", "json_ready"]
 
 #: Possible values of :attr:`DriveLog.outcome`.
 OUTCOMES = ("reached", "unreachable", "timeout", "collision")
@@ -216,7 +216,7 @@ class DriveLog:
             for r in self.replans:
                 fh.write(json.dumps({"type": "replan", **r.to_dict()}) + "\n")
             for e in self.events:
-                fh.write(json.dumps({"type": "event", **_plain(e)}) + "\n")
+                fh.write(json.dumps({"type": "event", **json_ready(e)}) + "\n")
             for t, xy in self.paths:
                 fh.write(
                     json.dumps({"type": "path", "t": float(t), "xy": np.asarray(xy).tolist()})
@@ -311,14 +311,18 @@ class DriveLog:
         )
 
 
-def _plain(value: Any) -> Any:
-    """JSON-ready copy: numpy scalars and arrays to Python, non-finite floats to None."""
+def json_ready(value: Any) -> Any:
+    """JSON-ready copy: numpy scalars and arrays to Python, non-finite floats to None.
+
+    >>> json_ready({"x": np.float64(1.5), "y": (np.int64(2), float("inf"))})
+    {'x': 1.5, 'y': [2, None]}
+    """
     if isinstance(value, dict):
-        return {str(k): _plain(v) for k, v in value.items()}
+        return {str(k): json_ready(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
+        return [json_ready(v) for v in value]
     if isinstance(value, np.ndarray):
-        return _plain(value.tolist())
+        return json_ready(value.tolist())
     if isinstance(value, (np.floating, float)):
         f = float(value)
         return f if math.isfinite(f) else None

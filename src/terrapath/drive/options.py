@@ -31,14 +31,17 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..config import (
-    check_finite,
+    Name,
+    Spec,
+    as_path,
     check_int_range,
-    check_optional_positive,
     check_positive,
-    check_range,
+    option,
     options_from,
+    validate_options,
 )
 from ..errors import InvalidParameter
+from ..search.registry import INCREMENTAL_METHODS
 
 __all__ = [
     "OPTION_GROUPS",
@@ -54,18 +57,7 @@ __all__ = [
 
 #: Names accepted by ``drive(replanner=...)``.
 REPLANNERS = ("local", "full", "incremental")
-
-
-def _check_bool(name: str, value: Any) -> bool:
-    if not isinstance(value, bool):
-        raise InvalidParameter(f"{name}: must be true or false, got {value!r}")
-    return value
-
-
-def _check_choice(name: str, value: Any, choices: tuple[str, ...]) -> str:
-    if not isinstance(value, str) or value not in choices:
-        raise InvalidParameter(f"{name}: must be one of {', '.join(choices)}, got {value!r}")
-    return value
+_REPLANNER = Spec(str, choices=REPLANNERS)
 
 
 def _set(obj: Any, name: str, value: Any) -> None:
@@ -86,17 +78,12 @@ class SensorOptions:
         Sensor position ahead of the rear axle along the heading, metres.
     """
 
-    range_m: float = 10.0
-    fov_deg: float = 120.0
-    mount_offset_m: float = 0.0
+    range_m: float = option(10.0, gt=0)
+    fov_deg: float = option(120.0, gt=0, le=360)
+    mount_offset_m: float = option(0.0)
 
     def __post_init__(self) -> None:
-        _set(self, "range_m", check_positive("range_m", self.range_m))
-        fov = check_positive("fov_deg", self.fov_deg)
-        if fov > 360.0:
-            raise InvalidParameter(f"fov_deg: must be in (0, 360], got {self.fov_deg!r}")
-        _set(self, "fov_deg", fov)
-        _set(self, "mount_offset_m", check_finite("mount_offset_m", self.mount_offset_m))
+        validate_options(self)
 
 
 @dataclass(frozen=True)
@@ -123,36 +110,28 @@ class RouletteOptions:
         Stop after this many roulette obstacles.
     """
 
-    chance: int | None = None
-    near_path: bool = True
-    min_ahead_m: float = 8.0
-    max_ahead_m: float | None = None
-    min_size_m: float = 1.0
-    max_size_m: float = 3.0
-    clearance_m: float = 4.0
-    max_obstacles: int | None = 5
+    chance: int | None = option(None, kind=int, ge=2)
+    near_path: bool = option(True)
+    min_ahead_m: float = option(8.0, ge=0.0)
+    max_ahead_m: float | None = option(None, gt=0)
+    min_size_m: float = option(1.0, gt=0)
+    max_size_m: float = option(3.0, gt=0)
+    clearance_m: float = option(4.0, ge=0.0)
+    max_obstacles: int | None = option(5, kind=int, ge=0, optional=True)
 
     def __post_init__(self) -> None:
-        if self.chance is not None:
-            _set(self, "chance", check_int_range("chance", self.chance, 2))
-        _check_bool("near_path", self.near_path)
-        _set(self, "min_ahead_m", check_range("min_ahead_m", self.min_ahead_m, 0.0))
-        mx = check_optional_positive("max_ahead_m", self.max_ahead_m)
+        validate_options(self)
+        mx = self.max_ahead_m
         if mx is not None and mx < self.min_ahead_m:
             raise InvalidParameter(
-                f"max_ahead_m: must be >= min_ahead_m ({self.min_ahead_m}), got {mx!r}"
+                path=("max_ahead_m",), value=mx, expected=f">= min_ahead_m ({self.min_ahead_m})"
             )
-        _set(self, "max_ahead_m", mx)
-        _set(self, "min_size_m", check_positive("min_size_m", self.min_size_m))
-        hi = check_positive("max_size_m", self.max_size_m)
-        if hi < self.min_size_m:
+        if self.max_size_m < self.min_size_m:
             raise InvalidParameter(
-                f"max_size_m: must be >= min_size_m ({self.min_size_m}), got {hi!r}"
+                path=("max_size_m",),
+                value=self.max_size_m,
+                expected=f">= min_size_m ({self.min_size_m})",
             )
-        _set(self, "max_size_m", hi)
-        _set(self, "clearance_m", check_range("clearance_m", self.clearance_m, 0.0))
-        if self.max_obstacles is not None:
-            _set(self, "max_obstacles", check_int_range("max_obstacles", self.max_obstacles, 0))
 
 
 TRACKERS = ("pure-pursuit", "regulated", "stanley")
@@ -191,44 +170,24 @@ class TrackerOptions:
         Stanley: ``v_soft`` (> 0), m/s.
     """
 
-    method: str = "regulated"
-    lookahead_m: float = 4.0
-    lookahead_gain: float = 0.2
-    min_lookahead_m: float = 1.5
-    regulated_min_radius_m: float = 4.0
-    proximity_m: float = 1.5
-    proximity_floor: float = 0.4
-    stanley_gain: float = 1.5
-    stanley_softening_mps: float = 0.5
+    method: str = option("regulated", choices=TRACKERS)
+    lookahead_m: float = option(4.0, gt=0)
+    lookahead_gain: float = option(0.2, ge=0.0)
+    min_lookahead_m: float = option(1.5, gt=0)
+    regulated_min_radius_m: float = option(4.0, ge=0.0)
+    proximity_m: float = option(1.5, ge=0.0)
+    proximity_floor: float = option(0.4, gt=0, le=1)
+    stanley_gain: float = option(1.5, ge=0.0)
+    stanley_softening_mps: float = option(0.5, gt=0)
 
     def __post_init__(self) -> None:
-        _check_choice("method", self.method, TRACKERS)
-        _set(self, "lookahead_m", check_positive("lookahead_m", self.lookahead_m))
-        _set(self, "lookahead_gain", check_range("lookahead_gain", self.lookahead_gain, 0.0))
-        lo = check_positive("min_lookahead_m", self.min_lookahead_m)
-        if lo > self.lookahead_m:
+        validate_options(self)
+        if self.min_lookahead_m > self.lookahead_m:
             raise InvalidParameter(
-                f"min_lookahead_m: must be <= lookahead_m ({self.lookahead_m}), got {lo!r}"
+                path=("min_lookahead_m",),
+                value=self.min_lookahead_m,
+                expected=f"<= lookahead_m ({self.lookahead_m})",
             )
-        _set(self, "min_lookahead_m", lo)
-        _set(
-            self,
-            "regulated_min_radius_m",
-            check_range("regulated_min_radius_m", self.regulated_min_radius_m, 0.0),
-        )
-        _set(self, "proximity_m", check_range("proximity_m", self.proximity_m, 0.0))
-        pf = check_positive("proximity_floor", self.proximity_floor)
-        if pf > 1.0:
-            raise InvalidParameter(
-                f"proximity_floor: must be in (0, 1], got {self.proximity_floor!r}"
-            )
-        _set(self, "proximity_floor", pf)
-        _set(self, "stanley_gain", check_range("stanley_gain", self.stanley_gain, 0.0))
-        _set(
-            self,
-            "stanley_softening_mps",
-            check_positive("stanley_softening_mps", self.stanley_softening_mps),
-        )
 
 
 @dataclass(frozen=True)
@@ -258,18 +217,16 @@ class SpeedOptions:
         Longitudinal limits in normal driving (> 0).
     """
 
-    nominal_mps: float | None = None
-    reference_cost: float | None = 2.0
-    min_speed_mps: float = 0.3
-    speed_by_cost: Mapping[float, float] | None = None
-    lateral_accel_mps2: float = 1.0
-    accel_mps2: float = 0.8
-    decel_mps2: float = 1.5
+    nominal_mps: float | None = option(None, gt=0)
+    reference_cost: float | None = option(2.0, gt=0, optional=True)
+    min_speed_mps: float = option(0.3, gt=0)
+    speed_by_cost: Mapping[float, float] | None = option(None, kind=object, label="mapping")
+    lateral_accel_mps2: float = option(1.0, gt=0)
+    accel_mps2: float = option(0.8, gt=0)
+    decel_mps2: float = option(1.5, gt=0)
 
     def __post_init__(self) -> None:
-        _set(self, "nominal_mps", check_optional_positive("nominal_mps", self.nominal_mps))
-        _set(self, "reference_cost", check_optional_positive("reference_cost", self.reference_cost))
-        _set(self, "min_speed_mps", check_positive("min_speed_mps", self.min_speed_mps))
+        validate_options(self)
         if self.speed_by_cost is not None:
             if not isinstance(self.speed_by_cost, Mapping):
                 raise InvalidParameter(
@@ -281,8 +238,6 @@ class SpeedOptions:
                     f"speed_by_cost[{k!r}]", v
                 )
             _set(self, "speed_by_cost", table)
-        for name in ("lateral_accel_mps2", "accel_mps2", "decel_mps2"):
-            _set(self, name, check_positive(name, getattr(self, name)))
 
 
 @dataclass(frozen=True)
@@ -316,20 +271,15 @@ class ReplanOptions:
         ``PlanningMap.kinematic_mask``).
     """
 
-    buffer_nodes: int = 5
-    goal_nodes: int = 15
-    safety_margin_m: float = 0.4
-    incremental_method: str | None = None
-    method: str | None = None
-    kinematic_start: bool = True
+    buffer_nodes: int = option(5, ge=0)
+    goal_nodes: int = option(15, ge=0)
+    safety_margin_m: float = option(0.4, ge=0.0)
+    incremental_method: str | None = option(None, choices=INCREMENTAL_METHODS)
+    method: str | None = option(None, kind=object, label="method name")
+    kinematic_start: bool = option(True)
 
     def __post_init__(self) -> None:
-        _check_bool("kinematic_start", self.kinematic_start)
-        _set(self, "buffer_nodes", check_int_range("buffer_nodes", self.buffer_nodes, 0))
-        _set(self, "goal_nodes", check_int_range("goal_nodes", self.goal_nodes, 0))
-        _set(self, "safety_margin_m", check_range("safety_margin_m", self.safety_margin_m, 0.0))
-        if self.incremental_method is not None:
-            _check_choice("incremental_method", self.incremental_method, ("astar", "field-dstar"))
+        validate_options(self)
         if self.method is not None and (not isinstance(self.method, str) or not self.method):
             raise InvalidParameter(f"method: must be a planning method name, got {self.method!r}")
 
@@ -353,7 +303,7 @@ class DriveOptions:
         Re-plan from the current pose when the cross-track error exceeds this (the report's
         section 8.5).
     threaded : bool, default True
-        Re-plan in a worker thread while the vehicle keeps driving (section 8.3).
+        Re-plan in a worker thread while the vehicle keeps driving (the report's section 8.3).
     latency_model : {"measured", "zero", "fixed"} or None, default None
         Simulated time a re-plan takes: its measured wall time, none, or ``latency_s``;
         ``None``: ``measured`` when threaded, else ``zero`` (fully deterministic).
@@ -375,51 +325,22 @@ class DriveOptions:
         After this many recoveries the drive ends ``unreachable`` (stuck).
     """
 
-    dt_s: float = 0.1
-    max_time_s: float = 300.0
-    goal_tolerance_m: float = 1.0
-    off_course_threshold_m: float = 2.0
-    threaded: bool = True
-    latency_model: str | None = None
-    latency_s: float = 0.0
-    failsafe_decel_mps2: float = 3.0
-    failsafe_margin_m: float = 1.0
-    max_replans: int = 500
-    recovery_backup_m: float = 2.0
-    recovery_speed_mps: float = 0.5
-    max_recoveries: int = 5
+    dt_s: float = option(0.1, gt=0)
+    max_time_s: float = option(300.0, gt=0)
+    goal_tolerance_m: float = option(1.0, gt=0)
+    off_course_threshold_m: float = option(2.0, gt=0)
+    threaded: bool = option(True)
+    latency_model: str | None = option(None, choices=LATENCY_MODELS)
+    latency_s: float = option(0.0, ge=0.0)
+    failsafe_decel_mps2: float = option(3.0, gt=0)
+    failsafe_margin_m: float = option(1.0, ge=0.0)
+    max_replans: int = option(500, ge=1)
+    recovery_backup_m: float = option(2.0, ge=0.0)
+    recovery_speed_mps: float = option(0.5, gt=0)
+    max_recoveries: int = option(5, ge=0)
 
     def __post_init__(self) -> None:
-        _set(self, "dt_s", check_positive("dt_s", self.dt_s))
-        _set(self, "max_time_s", check_positive("max_time_s", self.max_time_s))
-        _set(self, "goal_tolerance_m", check_positive("goal_tolerance_m", self.goal_tolerance_m))
-        _set(
-            self,
-            "off_course_threshold_m",
-            check_positive("off_course_threshold_m", self.off_course_threshold_m),
-        )
-        _check_bool("threaded", self.threaded)
-        if self.latency_model is not None:
-            _check_choice("latency_model", self.latency_model, LATENCY_MODELS)
-        _set(self, "latency_s", check_range("latency_s", self.latency_s, 0.0))
-        _set(
-            self,
-            "failsafe_decel_mps2",
-            check_positive("failsafe_decel_mps2", self.failsafe_decel_mps2),
-        )
-        _set(
-            self, "failsafe_margin_m", check_range("failsafe_margin_m", self.failsafe_margin_m, 0.0)
-        )
-        _set(self, "max_replans", check_int_range("max_replans", self.max_replans, 1))
-        _set(
-            self, "recovery_backup_m", check_range("recovery_backup_m", self.recovery_backup_m, 0.0)
-        )
-        _set(
-            self,
-            "recovery_speed_mps",
-            check_positive("recovery_speed_mps", self.recovery_speed_mps),
-        )
-        _set(self, "max_recoveries", check_int_range("max_recoveries", self.max_recoveries, 0))
+        validate_options(self)
 
     @property
     def effective_latency_model(self) -> str:
@@ -439,8 +360,11 @@ OPTION_GROUPS: dict[str, type] = {
 }
 
 
-def build_group(cls: type, value: Any, context: str) -> Any:
-    """Options ``cls`` from an instance, a mapping or None; errors are prefixed by ``context``.
+def build_group(cls: type, value: Any, context: Name) -> Any:
+    """Options ``cls`` from an instance, a mapping or None; errors are re-rooted at ``context``.
+
+    ``context`` is a dotted name (``"drive.sensor"``) or a path of keys (``("drive",)``; ``()``
+    leaves the errors at the group's own fields).
 
     Raises
     ------
@@ -448,16 +372,13 @@ def build_group(cls: type, value: Any, context: str) -> Any:
         ``"<context>.<field>: must be ..."`` or ``"<context>: unknown option ..."``.
     """
     try:
-        return options_from(cls, value, context)
+        return options_from(cls, value, ())
     except InvalidParameter as exc:
-        msg = str(exc)
-        if msg.startswith(f"{context}:"):
-            raise
-        raise InvalidParameter(f"{context}.{msg}") from None
+        raise exc.within(*as_path(context)) from None
 
 
 def validate_drive_section(
-    section: Mapping[str, Any] | None, context: str = "drive"
+    section: Mapping[str, Any] | None, context: Name = "drive"
 ) -> dict[str, Any]:
     """Check a scenario's ``drive:`` section; return it split into option objects.
 
@@ -477,22 +398,23 @@ def validate_drive_section(
     InvalidParameter
         Naming the path, e.g. ``drive.sensor.range_m: must be > 0, got -1``.
     """
-    data = dict(section or {})
+    at = as_path(context) if context else ()
     if section is not None and not isinstance(section, Mapping):
-        raise InvalidParameter(f"{context}: must be a mapping, got {type(section).__name__}")
+        raise InvalidParameter(f"must be a mapping, got {type(section).__name__}", path=at)
+    data = dict(section or {})
     out: dict[str, Any] = {"replanner": data.pop("replanner", None), "seed": data.pop("seed", None)}
     if out["replanner"] is not None:
-        _check_choice(f"{context}.replanner", out["replanner"], REPLANNERS)
+        out["replanner"] = _REPLANNER.check((*at, "replanner"), out["replanner"])
     if out["seed"] is not None:
-        out["seed"] = check_int_range(f"{context}.seed", out["seed"], 0)
+        out["seed"] = check_int_range((*at, "seed"), out["seed"], 0)
     for key, cls in OPTION_GROUPS.items():
-        out[key] = build_group(cls, data.pop(key, None), f"{context}.{key}")
+        out[key] = build_group(cls, data.pop(key, None), (*at, key))
     fields = {f.name for f in dataclasses.fields(DriveOptions)}
     unknown = sorted(set(data) - fields)
     if unknown:
         valid = sorted({"replanner", "seed", *OPTION_GROUPS, *fields})
         raise InvalidParameter(
-            f"{context}.{unknown[0]}: unknown key; expected one of {', '.join(valid)}"
+            f"unknown key; expected one of {', '.join(valid)}", path=(*at, unknown[0])
         )
-    out["options"] = build_group(DriveOptions, data, context)
+    out["options"] = build_group(DriveOptions, data, at)
     return out

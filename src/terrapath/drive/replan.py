@@ -27,16 +27,21 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..errors import GoalBlocked, OutOfBounds, StartBlocked, TerrapathError
 from ..maps.costmap import inflate
 from ..maps.grid import GridMap
-from ..search.planner import CAR_LIKE_METHODS, plan
+from ..search.planner import plan
+from ..search.registry import CAR_LIKE_METHODS, METHODS
+from ..types import PointLike
 from .options import ReplanOptions
 from .tracker import TrackPath
+
+if TYPE_CHECKING:
+    from ..scenarios.loader import Scenario
 
 __all__ = [
     "FullReplanner",
@@ -155,7 +160,7 @@ class PlanningMap:
     def grid_from(
         self,
         snapshot: tuple[np.ndarray, np.ndarray],
-        start_xy: Any = None,
+        start_xy: PointLike | None = None,
         start_yaw: float | None = None,
         turn_radius_m: float = 0.0,
     ) -> GridMap:
@@ -174,7 +179,7 @@ class PlanningMap:
                 cost[cells[:, 1], cells[:, 0]] = np.inf
         return self.geometry.with_cost(cost)
 
-    def kinematic_mask(self, xy: Any, yaw: float, turn_radius_m: float) -> np.ndarray:
+    def kinematic_mask(self, xy: PointLike, yaw: float, turn_radius_m: float) -> np.ndarray:
         """Cells ``(K, 2)`` a car at ``(xy, yaw)`` cannot drive to directly.
 
         A point-robot planner ignores the heading, so from a moving vehicle it may return a path
@@ -312,7 +317,7 @@ class _Base:
 
     name = "base"
 
-    def __init__(self, scenario: Any, planning: PlanningMap, options: ReplanOptions) -> None:
+    def __init__(self, scenario: Scenario, planning: PlanningMap, options: ReplanOptions) -> None:
         self.scenario = scenario
         self.planning = planning
         self.options = options
@@ -325,7 +330,12 @@ class _Base:
         self.node_m = planning.geometry.resolution
 
     def _query(
-        self, grid: GridMap, start: Any, goal: Any, heading: float, goal_heading: float | None
+        self,
+        grid: GridMap,
+        start: PointLike,
+        goal: PointLike,
+        heading: float,
+        goal_heading: float | None,
     ) -> tuple[Any, str]:
         """``plan`` on ``grid``; returns (PlanResult or None, failure reason)."""
         try:
@@ -358,7 +368,12 @@ class _Base:
         )
 
     def _masked_query(
-        self, job: ReplanJob, start: Any, heading: float, goal: Any, goal_heading: float | None
+        self,
+        job: ReplanJob,
+        start: PointLike,
+        heading: float,
+        goal: PointLike,
+        goal_heading: float | None,
     ) -> tuple[Any, str]:
         """Query with the start's kinematic mask; without it if that finds no path."""
         r = self._turn_radius()
@@ -442,9 +457,8 @@ class LocalReplanner(_Base):
         path = job.path
         s_in, s_out = job.blocked
         buffer_m = self.options.buffer_nodes * self.node_m
-        a: float | None = s_in - buffer_m
-        if a <= job.s_vehicle + 0.5 * self.node_m:
-            a = None
+        leave_s = s_in - buffer_m  # where the re-planned section leaves the path
+        a = None if leave_s <= job.s_vehicle + 0.5 * self.node_m else leave_s
         if s_out is None:
             return a, None
         b = s_out + buffer_m
@@ -513,13 +527,15 @@ class IncrementalReplanner(_Base):
 
     name = "incremental"
 
-    def __init__(self, scenario: Any, planning: PlanningMap, options: ReplanOptions) -> None:
+    def __init__(self, scenario: Scenario, planning: PlanningMap, options: ReplanOptions) -> None:
         super().__init__(scenario, planning, options)
         from ..search.dstar_lite import IncrementalPlanner
 
         method = options.incremental_method
         if method is None:
-            method = "field-dstar" if self.method == "field-dstar" else "astar"
+            # The method's own incremental planner (registry), else D* Lite on the cell graph.
+            record = METHODS.get(self.method)
+            method = (record.incremental if record is not None else None) or "astar"
         self.inc_method = method
         w = self.plan_options.get("heuristic_weight", 1.0) if self.method == method else 1.0
         self.inc = IncrementalPlanner(
@@ -564,7 +580,10 @@ class IncrementalReplanner(_Base):
         """
         r = self._turn_radius()
         first = self.inc.plan((x, y))
-        if r <= 0.0 or not first.reached_goal or _departs_ahead(first.path.xy, (x, y), yaw, r):
+        if r <= 0.0 or not first.reached_goal:
+            return first
+        assert first.path is not None  # a result that reaches the goal has a path
+        if _departs_ahead(first.path.xy, (x, y), yaw, r):
             return first
         cells = self.planning.kinematic_mask((x, y), yaw, r)
         cost = job.snapshot[0]
@@ -591,7 +610,7 @@ _REPLANNERS = {"local": LocalReplanner, "full": FullReplanner, "incremental": In
 
 
 def make_replanner(
-    name: str, scenario: Any, planning: PlanningMap, options: ReplanOptions
+    name: str, scenario: Scenario, planning: PlanningMap, options: ReplanOptions
 ) -> _Base:
     """The re-planner called ``name`` (``"local"``, ``"full"`` or ``"incremental"``)."""
     return _REPLANNERS[name](scenario, planning, options)

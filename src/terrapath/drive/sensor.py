@@ -12,7 +12,7 @@
 * :class:`World` -- the true map (static obstacles plus the moving ones now) and the known map.
   The known map only changes where the sensor looks: cells in view that are lethal become
   lethal, cells in view that are free go back to their map cost. So a moving obstacle leaves only
-  its last-seen cells, never a wall along its track (section 8.4's "overwrite the previous
+  its last-seen cells, never a wall along its track (the report's 8.4, "overwrite the previous
   obstacle").
 """
 
@@ -22,14 +22,25 @@ import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..errors import InvalidParameter
 from ..maps.grid import GridMap
-from ..maps.obstacles import Obstacle, PolygonObstacle, RectangleObstacle, rasterize_all
+from ..maps.obstacles import (
+    EllipseObstacle,
+    LineObstacle,
+    Obstacle,
+    PointObstacle,
+    PolygonObstacle,
+    RectangleObstacle,
+    rasterize_all,
+)
 from .options import RouletteOptions, SensorOptions
+
+if TYPE_CHECKING:
+    from ..scenarios.loader import Scenario
 
 __all__ = ["MovingObstacle", "Roulette", "Sensor", "World", "moving_obstacles_of"]
 
@@ -93,17 +104,23 @@ class Sensor:
         return np.vstack([[sx, sy], arc, [sx, sy]])
 
 
+#: The shapes placed by their ``center`` (every shape but the polygon).
+_CENTRED = (EllipseObstacle, LineObstacle, PointObstacle, RectangleObstacle)
+
+
 def _translate(ob: Obstacle, dx: float, dy: float) -> Obstacle:
     if isinstance(ob, PolygonObstacle):
         return PolygonObstacle(tuple((x + dx, y + dy) for x, y in ob.points))
-    cx, cy = ob.center  # type: ignore[attr-defined]
-    return dataclasses.replace(ob, center=(cx + dx, cy + dy))  # type: ignore[type-var]
+    assert isinstance(ob, _CENTRED)
+    cx, cy = ob.center
+    return dataclasses.replace(ob, center=(cx + dx, cy + dy))
 
 
 def _anchor(ob: Obstacle) -> tuple[float, float]:
     if isinstance(ob, PolygonObstacle):
         return (float(ob.points[0][0]), float(ob.points[0][1]))
-    return (float(ob.center[0]), float(ob.center[1]))  # type: ignore[attr-defined]
+    assert isinstance(ob, _CENTRED)
+    return (float(ob.center[0]), float(ob.center[1]))
 
 
 @dataclass(frozen=True)
@@ -186,7 +203,7 @@ class MovingObstacle:
         return _translate(self.shape, x - x0, y - y0)
 
 
-def moving_obstacles_of(scenario: Any) -> list[MovingObstacle]:
+def moving_obstacles_of(scenario: Scenario) -> list[MovingObstacle]:
     """The scenario's ``moving_obstacles`` as :class:`MovingObstacle` objects."""
     return [
         MovingObstacle.from_entry(e, f"moving_obstacles[{i}]")
@@ -222,7 +239,7 @@ class Roulette:
         s_vehicle: float,
         vehicle_xy: Sequence[float],
         body_radius_m: float,
-    ) -> Obstacle | None:
+    ) -> RectangleObstacle | None:
         """One pull of the trigger: a new obstacle, or None.
 
         Parameters

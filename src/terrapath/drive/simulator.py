@@ -8,7 +8,7 @@ Each step:
 2. the sensor updates the known map on the cells in view; the planning map (the known map
    inflated by the safety radius) follows cell by cell;
 3. the path *ahead* of the vehicle is scanned for blocked cells (obstacles on the driven part are
-   ignored); a blocked path, or a cross-track error over ``off_course_threshold_m`` (section 8.5),
+   ignored); a blocked path, or a cross-track error over ``off_course_threshold_m`` (report 8.5),
    requests a re-plan;
 4. a re-plan runs in a worker thread (``concurrent.futures.ThreadPoolExecutor`` with one worker)
    while the vehicle keeps following the old path: the new path is adopted after the re-plan's
@@ -38,10 +38,11 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import os
 import time
 from collections.abc import Callable, Mapping
 from concurrent.futures import Future, ThreadPoolExecutor
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -49,9 +50,10 @@ from ..config import check_int_range
 from ..errors import InvalidParameter
 from ..maps.grid import GridMap
 from ..motion.kinematics import bicycle_step
-from ..motion.primitives import body_overlaps_lethal, oriented_footprints
-from ..search.planner import BODY_CHECKING_METHODS
-from .log import DriveLog, ReplanRecord, _plain
+from ..motion.primitives import OrientedFootprints, body_overlaps_lethal, oriented_footprints
+from ..search.registry import get_method
+from ..types import ScenarioLike
+from .log import DriveLog, ReplanRecord, json_ready
 from .options import (
     OPTION_GROUPS,
     REPLANNERS,
@@ -68,11 +70,17 @@ from .replan import PlanningMap, ReplanJob, ReplanOutcome, find_blocked, make_re
 from .sensor import Roulette, Sensor, World, moving_obstacles_of
 from .tracker import Tracker, TrackPath
 
+if TYPE_CHECKING:
+    from _typeshed import DataclassInstance
+
+    from ..motion.vehicle import Vehicle
+    from ..scenarios.loader import Scenario
+
 __all__ = ["drive"]
 
 
 @functools.lru_cache(maxsize=8)
-def _footprints(vehicle: Any, resolution_m: float) -> Any:
+def _footprints(vehicle: Vehicle, resolution_m: float) -> OrientedFootprints:
     return oriented_footprints(vehicle, resolution_m)
 
 
@@ -119,7 +127,7 @@ class _Drive:
 
     def __init__(
         self,
-        scenario: Any,
+        scenario: Scenario,
         replanner: str,
         seed: int,
         opts: DriveOptions,
@@ -142,7 +150,7 @@ class _Drive:
         self.world = World(self.grid, scenario.hidden_obstacles, moving_obstacles_of(scenario))
         method = replan.method or scenario.planner.method
         radius = replan.safety_margin_m + (
-            0.0 if method in BODY_CHECKING_METHODS else self.vehicle.inscribed_radius_m
+            0.0 if get_method(method).checks_body else self.vehicle.inscribed_radius_m
         )
         self.planning = PlanningMap(self.grid, self.world.known_cost, radius, scenario.goal)
         self.sensor = Sensor(self.grid, sensor)
@@ -156,14 +164,10 @@ class _Drive:
         # honest collision count against the true map uses the exact checker.
         self.footprints = _footprints(self.vehicle, self.res)
         self.terrain = np.asarray(scenario.terrain)
+        groups: tuple[DataclassInstance, ...] = (sensor, roulette, tracker, speed, replan)
         self.options_record = {
             "drive": dataclasses.asdict(opts),
-            **{
-                k: dataclasses.asdict(v)
-                for k, v in zip(
-                    OPTION_GROUPS, (sensor, roulette, tracker, speed, replan), strict=True
-                )
-            },
+            **{k: dataclasses.asdict(v) for k, v in zip(OPTION_GROUPS, groups, strict=True)},
         }
         # state
         self.pose = (float(scenario.start[0]), float(scenario.start[1]), float(scenario.heading))
@@ -194,7 +198,7 @@ class _Drive:
 
     # ------------------------------------------------------------------ helpers
     def event(self, kind: str, **data: Any) -> None:
-        self.events.append(_plain({"time": round(self.t, 9), "kind": kind, **data}))
+        self.events.append(json_ready({"time": round(self.t, 9), "kind": kind, **data}))
 
     def job(self, reason: str, s_vehicle: float) -> ReplanJob:
         assert self.track is not None
@@ -434,7 +438,7 @@ class _Drive:
             return cmd.steer_rad, 0.0, self.opts.failsafe_decel_mps2, cmd.cross_track_m
         self.stopping = False
         if self.blocked is not None:
-            # Failsafe (section 8.3): stop the body before the blocked part unless a path is ready.
+            # Failsafe (report 8.3): stop the body before the blocked part unless a path is ready.
             d_b = self.blocked[0] - cmd.s_near - self.front_m - self.opts.failsafe_margin_m
             a = self.opts.failsafe_decel_mps2
             stop = self.v * self.v / (2.0 * a) + self.v * self.opts.dt_s
@@ -644,12 +648,12 @@ class _Drive:
             scenario=getattr(self.scn, "name", ""),
             replanner=self.replanner_name,
             seed=self.seed,
-            options=_plain(self.options_record),
+            options=json_ready(self.options_record),
         )
 
 
 def drive(
-    scenario: Any,
+    scenario: ScenarioLike,
     replanner: str | None = None,
     seed: int | None = None,
     *,
@@ -704,7 +708,7 @@ def drive(
     >>> log.outcome, log.collisions                                          # doctest: +SKIP
     ('reached', 0)
     """
-    if isinstance(scenario, str) or hasattr(scenario, "__fspath__"):
+    if isinstance(scenario, (str, os.PathLike)):  # a name, or any object with __fspath__
         from ..scenarios import load_scenario
 
         scenario = load_scenario(scenario)

@@ -21,12 +21,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
 from ..errors import InvalidParameter
 from ..motion.vehicle import Vehicle
+from ..types import PointLike, PointsLike, PoseLike
 from .options import TrackerOptions
 
 __all__ = ["TrackCommand", "TrackPath", "Tracker", "pure_pursuit_steer", "stanley_steer"]
@@ -53,7 +53,7 @@ class TrackPath:
     curvature_window_m : float, default 1.0
     """
 
-    def __init__(self, xy: Any, spacing_m: float, curvature_window_m: float = 1.0) -> None:
+    def __init__(self, xy: PointsLike, spacing_m: float, curvature_window_m: float = 1.0) -> None:
         p = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
         if len(p) == 0 or not np.isfinite(p).all():
             raise InvalidParameter(
@@ -141,7 +141,7 @@ class TrackPath:
 
 
 def pure_pursuit_steer(
-    pose: Any, target: Any, wheelbase_m: float, max_steer_rad: float
+    pose: PoseLike, target: PointLike, wheelbase_m: float, max_steer_rad: float
 ) -> tuple[float, float]:
     """Pure-pursuit steering towards a world ``target`` from rear-axle ``pose`` ``(x, y, yaw)``.
 
@@ -164,7 +164,7 @@ def pure_pursuit_steer(
 
 
 def stanley_steer(
-    pose: Any,
+    pose: PoseLike,
     path: TrackPath,
     speed_mps: float,
     wheelbase_m: float,
@@ -227,7 +227,7 @@ class Tracker:
 
     def command(
         self,
-        pose: Any,
+        pose: PoseLike,
         speed_mps: float,
         path: TrackPath,
         hint_s: float | None = None,

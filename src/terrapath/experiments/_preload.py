@@ -3,7 +3,7 @@ each worker forked from it starts warm (no re-import, no kernel loading per work
 
 from __future__ import annotations
 
-from ..search.planner import available_methods
+from ..search.registry import available_methods
 from .runner import warm_worker
 
 warm_worker(available_methods(), drive=True)

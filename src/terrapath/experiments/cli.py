@@ -26,6 +26,8 @@ def add_sweep_parsers(subparsers: Any, parser_class: type | None = None) -> None
     ``parser_class`` is the main CLI's parser class; the sub-parsers already inherit it from
     ``add_subparsers(parser_class=...)``, so it is accepted for the caller's clarity only.
     """
+    from ..drive.options import REPLANNERS
+
     sw = subparsers.add_parser(
         "sweep", help="run a parameter sweep (a spec file or a built-in report study)"
     )
@@ -74,9 +76,7 @@ def add_sweep_parsers(subparsers: Any, parser_class: type | None = None) -> None
         "else steering-lattice)",
     )
     tu.add_argument("--seeds", default="0", metavar="S1,S2,...", help="drive seeds (default: 0)")
-    tu.add_argument(
-        "--replanner", choices=("incremental", "local", "full"), help="re-planner of the drives"
-    )
+    tu.add_argument("--replanner", choices=REPLANNERS, help="re-planner of the drives")
 
 
 def _plural(n: int, word: str) -> str:
@@ -143,5 +143,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
     if res.best_value is None:
         print("no value reached the goal on every drive")
         return 1
-    print(f"best {res.param} = {res.best_value} ({res.best.drive_time_s:.2f} s)")
+    best = res.best
+    assert best is not None  # best_value is the value of a row that reached on every drive
+    print(f"best {res.param} = {res.best_value} ({best.drive_time_s:.2f} s)")
     return 0

@@ -240,8 +240,8 @@ def _run_pool(
         in_flight: dict[Any, Run] = {}
         current: Run | None = None
         try:
-            for f in [pool.submit(_ready) for _ in range(n)]:
-                f.result()
+            for ready in [pool.submit(_ready) for _ in range(n)]:
+                ready.result()
             if first:
                 on_ready()
                 first = False

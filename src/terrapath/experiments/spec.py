@@ -196,7 +196,7 @@ class ScenarioSource:
     label : str
         Name in the results (built-in name, file stem, or ``random-<seed>-<i>``).
     data : mapping
-        The scenario YAML as parsed (DESIGN.md section 5).
+        The scenario YAML as parsed (docs/conventions.md, Scenario files).
     base_dir : str or None
         Folder resolving relative file names inside ``data``.
     """
@@ -332,7 +332,8 @@ def _yaml_path(loc: Sequence[Any]) -> str:
     return s or "<top level>"
 
 
-def _format(exc: ValidationError, source: str) -> str:
+def _problems(exc: ValidationError) -> dict[str, str]:
+    """YAML path -> what is wrong there, for each path pydantic reports (first per path)."""
     seen: dict[str, str] = {}
     for err in exc.errors(include_url=False):
         raw = tuple(err["loc"])
@@ -366,16 +367,20 @@ def _format(exc: ValidationError, source: str) -> str:
         key = _yaml_path(loc)
         # A union reports one error per member; keep the first (most specific) per path.
         seen.setdefault(key, msg)
-    lines = [f"{k}: {v}" for k, v in seen.items()]
+    return seen
+
+
+def _format(exc: ValidationError, source: str) -> str:
+    lines = [f"{k}: {v}" for k, v in _problems(exc).items()]
     more = f" (and {len(lines) - 3} more)" if len(lines) > 3 else ""
     return f"{source}: " + "; ".join(lines[:3]) + more
 
 
 # ---------------------------------------------------------------------- parameters
 def _method_fields(method: str) -> set[str]:
-    from ..search.planner import method_options
+    from ..search.registry import get_method
 
-    return {f.name for f in dataclasses.fields(method_options(method)) if f.init}
+    return {f.name for f in dataclasses.fields(get_method(method).options_class()) if f.init}
 
 
 def _vehicle_fields() -> list[str]:
@@ -453,7 +458,7 @@ def split_params(values: Mapping[str, Any], methods: Sequence[str]) -> dict[str,
     return out
 
 
-def _check_values(
+def check_param_values(
     name: str,
     kind: str,
     values: Sequence[Any],
@@ -462,26 +467,29 @@ def _check_values(
     where: str,
     source: str,
 ) -> None:
-    """Check every value of one parameter now, so that a bad value fails before anything runs."""
-    from ..config import check_finite, check_positive, check_range, options_from
+    """Check every value of one parameter now, so that a bad value fails before anything runs.
+
+    ``kind`` is :func:`param_kind` of ``name``; a bad value raises :class:`ScenarioError` naming
+    ``source``, ``where`` and the value's index.
+    """
+    from ..config import as_path, check_finite, check_positive, check_range, options_from
     from ..drive.options import validate_drive_section
-    from ..search.planner import method_options
+    from ..search.registry import get_method
 
     for i, value in enumerate(values):
-        at = f"{source}: {where}[{i}]"
         try:
             if kind in ("planner", "alias"):
                 opts = dict(fixed_planner)
                 opts.update(split_params({name: value}, methods)["planner"])
                 for m in methods:
-                    options_from(method_options(m), opts, f"method {m!r}")
+                    options_from(get_method(m).options_class(), opts, f"method {m!r}")
             elif kind == "vehicle":
                 from ..scenarios.schema import VehicleModel
 
                 try:
                     VehicleModel.model_validate({name: value})
                 except ValidationError as exc:
-                    raise InvalidParameter(_format(exc, "vehicle").split(": ", 2)[-1]) from None
+                    raise InvalidParameter(next(iter(_problems(exc).values()))) from None
             elif kind == "map":
                 if name == "resolution_m":
                     check_positive(name, value)
@@ -492,7 +500,9 @@ def _check_values(
             else:
                 validate_drive_section(split_params({name: value}, methods)["drive"], "drive")
         except TerrapathError as exc:
-            raise ScenarioError(f"{at}: {exc}") from None
+            # The value's own field path is part of the problem, not of the YAML path.
+            at = (*as_path(where), i)
+            raise ScenarioError(str(exc), path=at, value=value, source=source) from None
 
 
 # ---------------------------------------------------------------------- scenarios
@@ -505,9 +515,14 @@ def _builtin_scenario_data(name: str) -> dict[str, Any]:
     return yaml.safe_load(text)
 
 
-def _scenario_sources(
+def scenario_sources(
     ref: Any, where: str, base_dir: FsPath | None, source: str
 ) -> list[ScenarioSource]:
+    """The scenarios one ``scenarios`` entry names (a built-in, a file, ``random-N-SEED``...).
+
+    ``where`` and ``source`` name the entry in error messages; relative files resolve against
+    ``base_dir``.
+    """
     import yaml
 
     from ..scenarios import BUILTIN_SCENARIOS
@@ -579,7 +594,7 @@ def random_field_dicts(
     Returns
     -------
     list of dict
-        Scenario data (DESIGN.md section 5), ready for ``scenario_from_dict``.
+        Scenario data (docs/conventions.md, Scenario files), ready for ``scenario_from_dict``.
     """
     import numpy as np
     from scipy import ndimage
@@ -719,7 +734,7 @@ def spec_from_dict(
     reduced: bool = False,
 ) -> SweepSpec:
     """Validate parsed spec ``data`` (see the module docstring) into a :class:`SweepSpec`."""
-    from ..search.planner import available_methods
+    from ..search.registry import available_methods
 
     if not isinstance(data, Mapping):
         raise ScenarioError(f"{source}: a sweep spec must be a mapping, got {type(data).__name__}")
@@ -734,7 +749,7 @@ def spec_from_dict(
         raise ScenarioError(f"{source}: method: give either 'method' or 'methods', not both")
     method_key = "methods" if m.methods is not None else "method"
     if m.methods == "all":
-        methods = available_methods()  # every registered method (search.planner.METHODS)
+        methods = available_methods()  # every registered method (search.registry.METHODS)
     else:
         methods = list(m.methods) if m.methods is not None else [m.method or "astar"]
     scen_refs: list[Any] = list(m.scenarios)
@@ -790,7 +805,9 @@ def spec_from_dict(
         {k: v for k, v in m.fixed.items() if kinds[k] in ("planner", "alias")}, methods
     )["planner"]
     for name, value in m.fixed.items():
-        _check_values(name, kinds[name], [value], methods, fixed_planner, f"fixed.{name}", source)
+        check_param_values(
+            name, kinds[name], [value], methods, fixed_planner, f"fixed.{name}", source
+        )
     params: list[tuple[str, tuple[Any, ...]]] = []
     for name, raw in params_raw.items():
         values = _param_values(raw)
@@ -798,7 +815,7 @@ def spec_from_dict(
         where = f"params.{name}{sub}"
         if len(set(map(repr, values))) != len(values):
             raise ScenarioError(f"{source}: {where}: values must be distinct, got {list(values)}")
-        _check_values(name, kinds[name], values, methods, fixed_planner, where, source)
+        check_param_values(name, kinds[name], values, methods, fixed_planner, where, source)
         params.append((name, values))
     drive = (
         m.measure.drive
@@ -811,13 +828,13 @@ def spec_from_dict(
         try:
             validate_drive_section(m.drive, "drive")
         except InvalidParameter as exc:
-            raise ScenarioError(f"{source}: {exc}") from None
+            raise exc.recast(ScenarioError, source=source) from None
 
     # Scenarios (files are read and random maps drawn now, so that a bad one fails first).
     scenarios: list[ScenarioSource] = []
     for i, ref in enumerate(scen_refs):
         where = f"{q_prefix}scenarios[{i}]"
-        scenarios.extend(_scenario_sources(ref, where, base, source))
+        scenarios.extend(scenario_sources(ref, where, base, source))
     labels = [s.label for s in scenarios]
     if len(set(labels)) != len(labels):
         raise ScenarioError(f"{source}: scenarios: names must be distinct, got {labels}")

@@ -26,9 +26,12 @@ import time
 from collections import OrderedDict
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .spec import DRIVE_METRICS, MAP_PARAMS, PLAN_METRICS, ScenarioSource, SweepSpec, split_params
+
+if TYPE_CHECKING:
+    from ..scenarios.loader import Scenario
 
 __all__ = [
     "TIMING_COLUMNS",
@@ -92,7 +95,7 @@ def expand(spec: SweepSpec) -> list[Run]:
     """Every run of ``spec``, in grid order (scenario, method, parameter values, seed)."""
     names = spec.param_names
     value_lists = [values for _, values in spec.params]
-    out = []
+    out: list[Run] = []
     combos = list(itertools.product(*value_lists)) if value_lists else [()]
     for scn, method, combo, seed in itertools.product(
         spec.scenarios, spec.methods, combos, spec.seeds
@@ -223,7 +226,7 @@ def drive_kwargs(
 
 
 def measure_scenario(
-    scn: Any,
+    scn: Scenario,
     method: str,
     *,
     runs: int,

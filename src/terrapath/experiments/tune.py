@@ -20,11 +20,21 @@ import os
 import statistics
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..errors import InvalidParameter, ScenarioError
-from .spec import ScenarioSource, _check_values, _scenario_sources, param_kind, split_params
+from ..types import ScenarioLike
+from .spec import (
+    ScenarioSource,
+    check_param_values,
+    param_kind,
+    scenario_sources,
+    split_params,
+)
 from .sweep import build_variant, drive_kwargs, measure_scenario
+
+if TYPE_CHECKING:
+    from ..scenarios.loader import Scenario
 
 __all__ = ["TuneResult", "TuneRow", "tune"]
 
@@ -103,7 +113,7 @@ def _median(xs: Sequence[float]) -> float | None:
 
 
 def tune(
-    scenario: Any,
+    scenario: ScenarioLike,
     param: str = "turn_penalty",
     values: Sequence[Any] = (),
     method: str | None = None,
@@ -147,7 +157,7 @@ def tune(
         Unknown parameter or method, empty or bad values, unknown scenario.
     """
     from ..scenarios import PlannerConfig
-    from ..search.planner import available_methods
+    from ..search.registry import available_methods, get_method
 
     values = list(values)
     if not values:
@@ -156,9 +166,9 @@ def tune(
     if not seeds or any(s < 0 for s in seeds):
         raise InvalidParameter(f"--seeds: must be one or more integers >= 0, got {seeds!r}")
     source: ScenarioSource | None = None
-    scn = None
+    scn: Scenario | None = None
     if isinstance(scenario, (str, os.PathLike)):
-        srcs = _scenario_sources(os.fspath(scenario), "scenario", None, "tune")
+        srcs = scenario_sources(os.fspath(scenario), "scenario", None, "tune")
         if len(srcs) != 1:
             raise ScenarioError(
                 f"tune: scenario: expected one scenario, got {len(srcs)} from {scenario!r}"
@@ -188,7 +198,7 @@ def tune(
     except InvalidParameter as exc:
         raise InvalidParameter(f"--param: {param}: {exc}") from None
     try:
-        _check_values(param, kind, values, [method], {}, "values", "--values")
+        check_param_values(param, kind, values, [method], {}, "values", "--values")
     except ScenarioError as exc:
         raise InvalidParameter(str(exc)) from None
     if scn is not None and kind == "map":
@@ -196,9 +206,7 @@ def tune(
             f"--param: {param} rebuilds the map; give the scenario as a name or file"
         )
 
-    from ..search.planner import CAR_LIKE_METHODS
-
-    if method in CAR_LIKE_METHODS and "replanner" not in drive_options:
+    if get_method(method).takes_heading and "replanner" not in drive_options:
         drive_options = {**drive_options, "replanner": "full"}
     rows = []
     for value in values:
@@ -209,6 +217,7 @@ def tune(
             if source is not None:
                 variant = build_variant(source, method, vals)
             else:
+                assert scn is not None  # a loaded scenario when there is no source
                 parts = split_params(vals, [method])
                 own_opts = dict(scn.planner.options) if scn.planner.method == method else {}
                 variant = dataclasses.replace(
@@ -244,8 +253,12 @@ def tune(
                 error,
             )
         )
-    ok = [r for r in rows if not r.error and r.reached == r.drives and r.drive_time_s is not None]
-    best = min(ok, key=lambda r: r.drive_time_s).value if ok else None
+    ok = [
+        (r.drive_time_s, r)
+        for r in rows
+        if not r.error and r.reached == r.drives and r.drive_time_s is not None
+    ]
+    best = min(ok, key=lambda timed: timed[0])[1].value if ok else None
     name = source.label if source is not None else getattr(scn, "name", "scenario")
     return TuneResult(scenario=name, method=method, param=param, rows=tuple(rows), best_value=best)
 

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 from scipy import ndimage
 
-from ..config import check_optional_positive, check_positive, check_range, options_from
+from ..config import check_range, option, options_from, validate_options
 from ..errors import InvalidParameter
 from .grid import GridMap
 
@@ -194,29 +194,20 @@ class InflationOptions:
         ``inscribed_radius_m``.
     """
 
-    inscribed_radius_m: float = 0.37
-    cost_scaling_per_m: float = 3.0
-    max_cost: float = 25.0
-    inflation_radius_m: float | None = None
+    inscribed_radius_m: float = option(0.37, ge=0.0)
+    cost_scaling_per_m: float = option(3.0, gt=0)
+    max_cost: float = option(25.0, gt=0)
+    inflation_radius_m: float | None = option(None, gt=0)
 
     def __post_init__(self) -> None:
-        object.__setattr__(
-            self,
-            "inscribed_radius_m",
-            check_range("inscribed_radius_m", self.inscribed_radius_m, 0.0),
-        )
-        object.__setattr__(
-            self,
-            "cost_scaling_per_m",
-            check_positive("cost_scaling_per_m", self.cost_scaling_per_m),
-        )
-        object.__setattr__(self, "max_cost", check_positive("max_cost", self.max_cost))
-        r = check_optional_positive("inflation_radius_m", self.inflation_radius_m)
+        validate_options(self)
+        r = self.inflation_radius_m
         if r is not None and r < self.inscribed_radius_m:
             raise InvalidParameter(
-                f"inflation_radius_m: must be >= inscribed_radius_m ({self.inscribed_radius_m}), got {r!r}"
+                path=("inflation_radius_m",),
+                value=r,
+                expected=f">= inscribed_radius_m ({self.inscribed_radius_m})",
             )
-        object.__setattr__(self, "inflation_radius_m", r)
 
     @property
     def reach_m(self) -> float:

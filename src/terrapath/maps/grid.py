@@ -16,11 +16,15 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..errors import InvalidMap, OutOfBounds
+from ..types import PointLike, PointsLike
+
+if TYPE_CHECKING:
+    from ..motion.vehicle import Vehicle
 
 __all__ = ["GridMap"]
 
@@ -132,7 +136,7 @@ class GridMap:
     @property
     def shape(self) -> tuple[int, int]:
         """``(ny, nx)``: rows (south to north) and columns (west to east)."""
-        return self._cost.shape  # type: ignore[return-value]
+        return self._cost.shape
 
     @property
     def nx(self) -> int:
@@ -188,7 +192,7 @@ class GridMap:
         return GridMap(cost, self.resolution, self.origin, crs=self.crs)
 
     # ------------------------------------------------------------------ conversions
-    def world_to_grid(self, xy: Any) -> np.ndarray:
+    def world_to_grid(self, xy: PointLike | PointsLike) -> np.ndarray:
         """Continuous cell coordinates of world points: ``((x - x0) / r, (y - y0) / r)``.
 
         Cell ``(ix, iy)`` spans ``[ix, ix+1) x [iy, iy+1)`` in these units; corners of cells are
@@ -196,6 +200,32 @@ class GridMap:
         """
         p = np.asarray(xy, dtype=np.float64)
         return (p - np.asarray(self.origin)) / self.resolution
+
+    def world_to_lattice(
+        self, xy: PointLike | PointsLike, *, reader_snap_cells: float = 0.0
+    ) -> np.ndarray:
+        """:meth:`world_to_grid`, with coordinates meant to lie on grid lines put exactly on them.
+
+        Far from the world origin (UTM coordinates of millions of metres) the rounding of
+        ``x0 + k r`` alone moves a point off grid line ``k`` by up to a few ulps of the map's
+        largest world coordinate; a coordinate within 8 such ulps (in cells) of an integer is put
+        on it. ``reader_snap_cells`` is the snapping that the reader of the result does itself
+        (the segment kernels snap within ``terrapath._core.segment.SNAP_CELLS``): where this
+        map's tolerance is not larger, nothing is rounded here.
+
+        >>> g = GridMap(np.ones((40, 40)), resolution=0.1, origin=(4.0e6, 0.0))
+        >>> float(g.world_to_grid((4.0e6 + 0.1, 0.0))[0]) == 1.0
+        False
+        >>> float(g.world_to_lattice((4.0e6 + 0.1, 0.0))[0])
+        1.0
+        """
+        g = self.world_to_grid(xy)
+        scale = max(abs(v) for v in self.extent)
+        tol = self.metres_to_cells(8.0 * np.finfo(np.float64).eps * scale)
+        if tol > reader_snap_cells:
+            r = np.round(g)
+            g = np.where(np.abs(g - r) <= tol, r, g)
+        return g
 
     def grid_to_world(self, gxy: Any) -> np.ndarray:
         """Inverse of :meth:`world_to_grid`: cell-unit coordinates to world metres."""
@@ -210,7 +240,7 @@ class GridMap:
         )
         return self.grid_to_world(g)
 
-    def world_to_cells(self, xy: Any) -> np.ndarray:
+    def world_to_cells(self, xy: PointLike | PointsLike) -> np.ndarray:
         """Integer cell indices ``(..., 2)`` as ``[ix, iy]`` of world points (no bounds check)."""
         return np.floor(self.world_to_grid(xy)).astype(np.int64)
 
@@ -282,6 +312,6 @@ class GridMap:
 
         return inflate(self, radius_m)
 
-    def inflate_for(self, vehicle: Any) -> GridMap:
+    def inflate_for(self, vehicle: Vehicle) -> GridMap:
         """Inflate by the vehicle's inscribed radius (half its width)."""
         return self.inflate(vehicle.inscribed_radius_m)

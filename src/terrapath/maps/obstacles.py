@@ -16,7 +16,7 @@ Rasterisation is conservative, with one rule per shape dimension:
 * Shapes with area (rectangle, ellipse, polygon): a cell is lethal when the closed shape meets
   the cell's **open** interior. No point of the shape lies inside a free cell; a shape that only
   touches a cell's edge or corner (a circle tangent to a grid line) does not mark it. Under the
-  blocking rule of DESIGN.md section 2 (a segment is blocked through a lethal interior, along an
+  blocking rule of docs/conventions.md (a segment is blocked through a lethal interior, along an
   edge between two lethal cells, or through a corner between diagonal lethal cells) no path can
   enter the interior of the shape.
 * Zero-area shapes (point, line): they have no interior, so every point of the shape marks the
@@ -70,7 +70,7 @@ from typing import Any, ClassVar
 import numpy as np
 from scipy import ndimage
 
-from ..config import check_finite, check_positive, check_range
+from ..config import as_path, check_finite, check_positive, check_range, option, validate_options
 from ..errors import InvalidParameter
 from .grid import GridMap
 
@@ -104,7 +104,9 @@ def _check_point(name: str, value: Any) -> tuple[float, float]:
     try:
         x, y = value
     except (TypeError, ValueError):
-        raise InvalidParameter(f"{name}: must be a pair (x, y) in metres, got {value!r}") from None
+        raise InvalidParameter(
+            path=as_path(name), value=value, expected="a pair (x, y) in metres"
+        ) from None
     return (check_finite(f"{name}[0]", x), check_finite(f"{name}[1]", y))
 
 
@@ -313,7 +315,9 @@ class LineObstacle(Obstacle):
         )
         if self.orientation not in ("horizontal", "vertical"):
             raise InvalidParameter(
-                f"line.orientation: must be 'horizontal' or 'vertical', got {self.orientation!r}"
+                path=("line", "orientation"),
+                value=self.orientation,
+                expected="'horizontal' or 'vertical'",
             )
 
     @property
@@ -360,15 +364,19 @@ class PolygonObstacle(Obstacle):
             pts = tuple(_check_point(f"polygon.points[{i}]", p) for i, p in enumerate(self.points))
         except TypeError:
             raise InvalidParameter(
-                f"polygon.points: must be a list of (x, y) pairs, got {self.points!r}"
+                path=("polygon", "points"), value=self.points, expected="a list of (x, y) pairs"
             ) from None
         if len(pts) < 3:
-            raise InvalidParameter(f"polygon.points: must have at least 3 vertices, got {len(pts)}")
+            raise InvalidParameter(
+                f"must have at least 3 vertices, got {len(pts)}", path=("polygon", "points")
+            )
         xy = np.array(pts, dtype=np.float64)
         x, y = xy[:, 0], xy[:, 1]
         area = 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
         if not area > 0.0:
-            raise InvalidParameter(f"polygon.points: must enclose a non-zero area, got {pts!r}")
+            raise InvalidParameter(
+                f"must enclose a non-zero area, got {pts!r}", path=("polygon", "points"), value=pts
+            )
         xy.flags.writeable = False
         object.__setattr__(self, "points", pts)
         object.__setattr__(self, "_xy", xy)
@@ -440,13 +448,13 @@ class FieldOptions:
         Exponential decay rate, 1/m (nav2's ``cost_scaling_factor``); used by ``"exponential"``.
     """
 
-    max_cost: float = 25.0
-    extent: float | Mapping[str, float] | None = None
-    profile: str = "linear"
-    decay_per_m: float = 3.0
+    max_cost: float = option(25.0, ge=0.0)
+    extent: float | Mapping[str, float] | None = option(None, kind=object, label="float or mapping")
+    profile: str = option("linear", choices=("linear", "exponential"))
+    decay_per_m: float = option(3.0, gt=0)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "max_cost", check_range("field.max_cost", self.max_cost, 0.0))
+        validate_options(self, root="field")
         if isinstance(self.extent, Mapping):
             table = {}
             for key, frac in self.extent.items():
@@ -460,13 +468,6 @@ class FieldOptions:
             object.__setattr__(self, "extent", MappingProxyType(table))
         elif self.extent is not None:
             object.__setattr__(self, "extent", check_range("field.extent", self.extent, 0.0))
-        if self.profile not in ("linear", "exponential"):
-            raise InvalidParameter(
-                f"field.profile: must be 'linear' or 'exponential', got {self.profile!r}"
-            )
-        object.__setattr__(
-            self, "decay_per_m", check_positive("field.decay_per_m", self.decay_per_m)
-        )
 
 
 def _check_obstacles(obstacles: Iterable[Any]) -> list[Obstacle]:

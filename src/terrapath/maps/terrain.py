@@ -1,8 +1,8 @@
 """Terrain cost generators: uniform, random (i.i.d. or smooth), from an array, from classes.
 
-Every generator returns a ``float64`` cost array ``cost[iy, ix]`` (row 0 south, DESIGN.md
-section 2) of traversal cost per metre; wrap it with :class:`~terrapath.maps.grid.GridMap` (or
-use :func:`terrain_grid`) to plan on it.
+Every generator returns a ``float64`` cost array ``cost[iy, ix]`` (row 0 south,
+docs/conventions.md) of traversal cost per metre; wrap it with
+:class:`~terrapath.maps.grid.GridMap` (or use :func:`terrain_grid`) to plan on it.
 
 The report (Whittington 2012, section 3.1.2) fills every node with an independent random
 traversability within a range, and gives an example cost table for surface classes (tarmac 5,

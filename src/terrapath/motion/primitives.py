@@ -96,8 +96,8 @@ def body_overlaps_lethal(grid: GridMap, vehicle: Vehicle, pose: Sequence[float])
     corners = grid.world_to_grid(body_corners(vehicle, pose))  # cell units
     lo = np.floor(corners.min(axis=0)).astype(np.int64) - 1
     hi = np.floor(corners.max(axis=0)).astype(np.int64) + 1
-    ix, iy = np.meshgrid(np.arange(lo[0], hi[0] + 1), np.arange(lo[1], hi[1] + 1))
-    ix, iy = ix.ravel(), iy.ravel()
+    gx, gy = np.meshgrid(np.arange(lo[0], hi[0] + 1), np.arange(lo[1], hi[1] + 1))
+    ix, iy = gx.ravel(), gy.ravel()
     # cell axes
     hit = ~(
         (corners[:, 0].max() < ix)

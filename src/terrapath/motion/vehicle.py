@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ..config import check_positive, check_range
+from ..config import option, validate_options
 from ..errors import InvalidParameter
 
 __all__ = ["Vehicle"]
@@ -39,31 +39,29 @@ class Vehicle:
     2.1
     """
 
-    length_m: float = 1.24
-    width_m: float = 0.74
-    wheelbase_m: float = 0.87
-    max_steer_deg: float = 22.5
-    rear_overhang_m: float | None = None
-    speed_mps: float = 2.235
+    length_m: float = option(1.24, gt=0)
+    width_m: float = option(0.74, gt=0)
+    wheelbase_m: float = option(0.87, gt=0)
+    max_steer_deg: float = option(22.5, gt=0, lt=90)
+    rear_overhang_m: float | None = option(None, ge=0.0)
+    speed_mps: float = option(2.235, gt=0)
 
     def __post_init__(self) -> None:
-        for name in ("length_m", "width_m", "wheelbase_m", "speed_mps"):
-            object.__setattr__(self, name, check_positive(f"vehicle.{name}", getattr(self, name)))
-        steer = check_range("vehicle.max_steer_deg", self.max_steer_deg, 0.0, 90.0)
-        if steer <= 0.0 or steer >= 90.0:
-            raise InvalidParameter(
-                f"vehicle.max_steer_deg: must be in (0, 90), got {self.max_steer_deg!r}"
-            )
-        object.__setattr__(self, "max_steer_deg", steer)
+        given = validate_options(self, root="vehicle")
         if self.wheelbase_m > self.length_m:
             raise InvalidParameter(
-                f"vehicle.wheelbase_m: must be <= length_m ({self.length_m}), got {self.wheelbase_m}"
+                f"must be <= length_m ({self.length_m}), got {self.wheelbase_m}",
+                path=("vehicle", "wheelbase_m"),
+                value=self.wheelbase_m,
             )
         if self.rear_overhang_m is None:
             object.__setattr__(self, "rear_overhang_m", (self.length_m - self.wheelbase_m) / 2.0)
-        else:
-            ro = check_range("vehicle.rear_overhang_m", self.rear_overhang_m, 0.0, self.length_m)
-            object.__setattr__(self, "rear_overhang_m", ro)
+        elif self.rear_overhang_m > self.length_m:
+            raise InvalidParameter(
+                path=("vehicle", "rear_overhang_m"),
+                value=given["rear_overhang_m"],
+                expected=f"in [0.0, {self.length_m}]",
+            )
 
     @property
     def max_steer_rad(self) -> float:

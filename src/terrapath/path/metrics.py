@@ -1,7 +1,7 @@
 """Path metrics: exact cost, line of sight, length, heading change, curvature and clearance.
 
-* :func:`path_cost` is the exact line integral of cell cost along the polyline (terrapath
-  DESIGN.md section 2), computed by the grid walk of :mod:`terrapath._core.segment`
+* :func:`path_cost` is the exact line integral of cell cost along the polyline
+  (docs/conventions.md, Cost), computed by the grid walk of :mod:`terrapath._core.segment`
   (Amanatides and Woo 1987, with exact per-piece lengths). Every planner's reported cost is this
   integral.
 * Curvature is the discrete Menger curvature of three consecutive vertices,
@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 from scipy import ndimage
@@ -25,6 +24,7 @@ from scipy import ndimage
 from .._core.segment import SNAP_CELLS, polyline_cost, segment_blocked
 from ..errors import InvalidParameter
 from ..maps.grid import GridMap
+from ..types import PointLike, PointsLike
 from .path import Path
 
 __all__ = [
@@ -37,7 +37,7 @@ __all__ = [
 ]
 
 
-def _as_xy(path: Any, what: str = "path") -> np.ndarray:
+def _as_xy(path: Path | PointsLike | PointLike, what: str = "path") -> np.ndarray:
     """World points ``(N, 2)`` of a :class:`Path` or an array-like, validated."""
     if isinstance(path, Path):
         return path.xy
@@ -66,23 +66,16 @@ def _distinct(xy: np.ndarray) -> np.ndarray:
 
 
 def _to_cells(grid: GridMap, xy: np.ndarray) -> np.ndarray:
-    """World metres to cell units, with values meant to be on grid lines put exactly on them.
+    """World metres to the cell units the segment kernels read (:meth:`GridMap.world_to_lattice`).
 
-    The kernels snap coordinates within ``SNAP_CELLS`` of an integer. Far from the world origin
-    (UTM coordinates of millions of metres), the rounding of ``x0 + k r`` alone can exceed that;
-    here the tolerance grows to a few ulps of the largest world coordinate of the map.
+    The kernels snap coordinates within ``SNAP_CELLS`` of an integer themselves; far from the
+    world origin the map snaps within its larger rounding tolerance first.
     """
-    g = grid.world_to_grid(xy)
-    scale = max(abs(v) for v in grid.extent)
-    tol = grid.metres_to_cells(8.0 * np.finfo(np.float64).eps * scale)
-    if tol > SNAP_CELLS:
-        r = np.round(g)
-        g = np.where(np.abs(g - r) <= tol, r, g)
-    return g
+    return grid.world_to_lattice(xy, reader_snap_cells=SNAP_CELLS)
 
 
-def path_cost(grid: GridMap, path: Any) -> float:
-    """Exact line integral of cell cost along a path (DESIGN.md section 2).
+def path_cost(grid: GridMap, path: Path | PointsLike) -> float:
+    """Exact line integral of cell cost along a path (docs/conventions.md, Cost).
 
     Parameters
     ----------
@@ -111,10 +104,10 @@ def path_cost(grid: GridMap, path: Any) -> float:
     return math.inf if math.isinf(c) else float(grid.cells_to_metres(c))
 
 
-def line_of_sight(grid: GridMap, a_xy: Any, b_xy: Any) -> bool:
+def line_of_sight(grid: GridMap, a_xy: PointLike, b_xy: PointLike) -> bool:
     """True if the straight segment from ``a_xy`` to ``b_xy`` (world metres) is free.
 
-    Free means on the map and not blocked under the rule of DESIGN.md section 2 (an endpoint
+    Free means on the map and not blocked under the rule of docs/conventions.md, Cost (an endpoint
     exactly on the corner between two diagonally touching lethal cells does not block).
     """
     a = _as_xy(a_xy, "a_xy").reshape(-1)
@@ -127,7 +120,7 @@ def line_of_sight(grid: GridMap, a_xy: Any, b_xy: Any) -> bool:
     return not segment_blocked(grid.cost, float(ga[0]), float(ga[1]), float(gb[0]), float(gb[1]))
 
 
-def heading_changes(xy: Any) -> np.ndarray:
+def heading_changes(xy: PointsLike) -> np.ndarray:
     """Signed heading change at each interior vertex, radians in [-pi, pi).
 
     Parameters
@@ -149,7 +142,7 @@ def heading_changes(xy: Any) -> np.ndarray:
     return (np.diff(yaw) + np.pi) % (2.0 * np.pi) - np.pi
 
 
-def curvature(xy: Any) -> np.ndarray:
+def curvature(xy: PointsLike) -> np.ndarray:
     """Discrete Menger curvature at each interior vertex, 1/m, signed (left turn positive).
 
     Parameters
@@ -188,7 +181,7 @@ def _samples(g: np.ndarray, spacing: float) -> np.ndarray:
     return np.concatenate([g[:1], g[seg] + s * d[seg]])
 
 
-def clearance(grid: GridMap, path: Any) -> float:
+def clearance(grid: GridMap, path: Path | PointsLike) -> float:
     """Smallest distance (m) from the path to the boundary of a lethal cell.
 
     The path is sampled at no more than half a cell; for each sample, the nearest lethal cells of
@@ -277,7 +270,7 @@ class PathMetrics:
         return self.max_curvature_per_m
 
     @classmethod
-    def of(cls, path: Any, grid: GridMap | None = None) -> PathMetrics:
+    def of(cls, path: Path | PointsLike, grid: GridMap | None = None) -> PathMetrics:
         """Metrics of ``path`` (a :class:`Path` or an (N, 2) array of metres), optionally on a map."""
         xy = _as_xy(path)
         d = np.diff(xy, axis=0)

@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import InvalidParameter
+from ..types import PointsLike
+
+if TYPE_CHECKING:
+    from .metrics import PathMetrics
 
 __all__ = ["Path"]
 
@@ -63,7 +67,7 @@ class Path:
 
     @classmethod
     def from_xy(
-        cls, xy: Any, *, start_yaw: float | None = None, end_yaw: float | None = None
+        cls, xy: PointsLike, *, start_yaw: float | None = None, end_yaw: float | None = None
     ) -> Path:
         """A forward path through ``xy`` with each waypoint's yaw along its outgoing segment.
 
@@ -107,7 +111,7 @@ class Path:
         return (float(self.xy[-1, 0]), float(self.xy[-1, 1]))
 
     @property
-    def metrics(self) -> Any:
+    def metrics(self) -> PathMetrics:
         """Geometric metrics (length, curvature, heading change): see :mod:`terrapath.path.metrics`."""
         from .metrics import PathMetrics
 

@@ -1,11 +1,11 @@
-"""Scenarios: embedded YAML scenarios and the loader of scenario files (DESIGN.md section 5).
+"""Scenarios: embedded YAML scenarios and the loader of scenario files (docs/conventions.md).
 
 >>> from terrapath.scenarios import load_scenario
 >>> scn = load_scenario("seed-field")
 >>> scn.start, scn.goal, scn.grid.shape
 ((10.0, 10.0), (90.0, 90.0), (100, 100))
 
-Built-in names: ``seed-field`` (the report's 100 x 100 m field, DESIGN.md section 1),
+Built-in names: ``seed-field`` (the report's 100 x 100 m field, docs/conventions.md),
 ``open-field`` (smooth terrain, few obstacles), ``maze-yard`` (walls and corridors) and
 ``u-turn`` (the report's Figure 11: start and goal close together either side of a wall, the
 start facing away from the goal) and ``seed-field-hidden`` (seed-field with hidden obstacles on

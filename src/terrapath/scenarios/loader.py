@@ -1,6 +1,6 @@
 """Load scenarios: a built-in name or a YAML file -> a ready-to-plan :class:`Scenario`.
 
-The YAML schema is DESIGN.md section 5 (models in :mod:`terrapath.scenarios.schema`). Loading
+The YAML schema is in docs/conventions.md (models in :mod:`terrapath.scenarios.schema`). Loading
 builds the terrain (``maps.terrain``), rasterises the obstacles and adds their decaying cost
 fields (``maps.obstacles``), converts headings from degrees or nautical bearings to REP-103 yaw,
 and checks that start and goal lie on the map outside every obstacle. pydantic is imported on
@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..config import check_finite
+from ..config import Name, as_path, check_finite
 from ..errors import GoalBlocked, InvalidParameter, ScenarioError, StartBlocked, TerrapathError
 from ..maps.grid import GridMap
 from ..maps.obstacles import (
@@ -35,6 +35,7 @@ from ..maps.obstacles import (
 )
 from ..maps.terrain import random_terrain, terrain_from_classes, uniform_terrain
 from ..motion.vehicle import Vehicle
+from ..types import PointLike
 
 if TYPE_CHECKING:
     from .schema import MapModel, ScenarioModel
@@ -96,11 +97,11 @@ class Scenario:
     field_cost : ndarray, shape (ny, nx)
         The obstacles' summed extra cost (0 on lethal cells; read-only), for plotting.
     hidden_obstacles : tuple of Obstacle
-        Obstacles not on the map, to be discovered while driving (later issues).
+        Obstacles not on the map, to be discovered while driving (:func:`terrapath.drive`).
     moving_obstacles : tuple of mapping
-        Validated raw entries (an obstacle plus optional ``velocity_mps``), for later issues.
+        Validated raw entries (an obstacle plus optional ``velocity_mps``), for the drive.
     drive : mapping or None
-        The raw ``drive`` section, for later issues.
+        The raw ``drive`` section: defaults for :func:`terrapath.drive`.
     """
 
     name: str
@@ -162,8 +163,8 @@ def is_scenario(name_or_path: str | os.PathLike[str]) -> bool:
 def from_map(
     grid: GridMap,
     *,
-    start: Any,
-    goal: Any,
+    start: PointLike,
+    goal: PointLike,
     heading: float = 0.0,
     goal_heading: float | None = None,
     vehicle: Vehicle | None = None,
@@ -403,24 +404,22 @@ def _terrain(
     return cost, res, origin
 
 
-def _obstacle(entry: Any, where: str) -> Obstacle:
+def _obstacle(entry: Any, where: Name) -> Obstacle:
     """An :class:`Obstacle` from a validated shape model."""
-    c = tuple(entry.center) if hasattr(entry, "center") else None
     try:
+        if entry.shape == "polygon":
+            return PolygonObstacle(tuple(tuple(p) for p in entry.points))
+        c = tuple(entry.center)
         if entry.shape in ("circle", "ellipse"):
             return EllipseObstacle(c, entry.radius, entry.ratio)
         if entry.shape == "rectangle":
             return RectangleObstacle(c, entry.size, entry.ratio)
         if entry.shape == "line":
             return LineObstacle(c, entry.half_length, entry.orientation)
-        if entry.shape == "point":
-            return PointObstacle(c)
-        return PolygonObstacle(tuple(tuple(p) for p in entry.points))
+        return PointObstacle(c)  # shape "point"
     except TerrapathError as exc:
-        msg = str(exc)
-        for prefix in ("ellipse.", "rectangle.", "line.", "point.", "polygon."):
-            msg = msg.removeprefix(prefix)
-        raise ScenarioError(f"{where}.{msg}") from None
+        # The shape's errors are rooted at its name (``ellipse.radius``): re-root them at ``where``.
+        raise exc.at(*as_path(where), *exc.path[1:]).recast(ScenarioError) from None
 
 
 def obstacle_from_mapping(entry: Mapping[str, Any], where: str = "obstacle") -> Obstacle:
@@ -447,9 +446,9 @@ def _obstacles(
     out = []
     for i, entry in enumerate(section):
         try:
-            out.append(_obstacle(entry, f"{key}[{i}]"))
+            out.append(_obstacle(entry, (key, i)))
         except ScenarioError as exc:
-            raise ScenarioError(f"{source}: {exc}") from None
+            raise exc.recast(ScenarioError, source=source) from None
     return tuple(out)
 
 
@@ -457,7 +456,7 @@ def _check_pose(
     grid: GridMap,
     lethal: np.ndarray,
     obstacles: tuple[Obstacle, ...],
-    xy: Any,
+    xy: PointLike,
     what: str,
     source: str,
 ) -> tuple[float, float]:

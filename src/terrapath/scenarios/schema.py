@@ -1,4 +1,4 @@
-"""The scenario file schema (DESIGN.md section 5), as pydantic v2 models.
+"""The scenario file schema (docs/conventions.md, Scenario files), as pydantic v2 models.
 
 Every model forbids unknown keys, numbers are strict (``true`` or ``"5"`` is not a number) and
 must be finite. Only ``planner`` takes extra keys: they are the method's options, checked later
@@ -15,7 +15,7 @@ import math
 import types
 import typing
 from collections.abc import Mapping
-from typing import Annotated, Any, Literal, Union
+from typing import TYPE_CHECKING, Annotated, Any, Literal, Union
 
 from pydantic import (
     BaseModel,
@@ -30,7 +30,7 @@ from pydantic import (
     model_validator,
 )
 
-from ..errors import ScenarioError
+from ..errors import ScenarioError, TerrapathError
 
 __all__ = [
     "FieldModel",
@@ -167,6 +167,7 @@ class PolygonModel(_Model):
 _SHAPE_MODELS = (EllipseModel, RectangleModel, LineModel, PointModel, PolygonModel)
 SHAPE_NAMES = ("circle", "ellipse", "rectangle", "line", "point", "polygon")
 
+# mypy cannot build a Union from a tuple (its members are listed once, in _SHAPE_MODELS).
 ObstacleModel = Annotated[Union[_SHAPE_MODELS], Field(discriminator="shape")]  # type: ignore[valid-type]  # noqa: UP007
 
 
@@ -192,7 +193,11 @@ class _MovingMixin(_Model):
 _MOVING_MODELS = tuple(
     create_model(f"Moving{m.__name__}", __base__=(m, _MovingMixin)) for m in _SHAPE_MODELS
 )
-MovingObstacleModel = Annotated[Union[_MOVING_MODELS], Field(discriminator="shape")]  # type: ignore[valid-type]  # noqa: UP007
+if TYPE_CHECKING:
+    # mypy cannot build a Union from a tuple made at run time; every member is a _MovingMixin.
+    MovingObstacleModel = _MovingMixin
+else:
+    MovingObstacleModel = Annotated[Union[_MOVING_MODELS], Field(discriminator="shape")]  # noqa: UP007
 
 
 class ObstacleCsvModel(_Model):
@@ -309,9 +314,9 @@ class ScenarioModel(_Model):
     goal: GoalModel
     vehicle: VehicleModel = VehicleModel()
     planner: PlannerModel = PlannerModel()
-    # Sections for later issues (re-planning around hidden and moving obstacles, driving).
+    # Sections for the drive (re-planning around hidden and moving obstacles, driving).
     hidden_obstacles: Obstacles = []
-    moving_obstacles: list[MovingObstacleModel] = []  # type: ignore[valid-type]
+    moving_obstacles: list[MovingObstacleModel] = []
     drive: dict[str, Any] | None = None
 
     @field_validator("drive")
@@ -320,12 +325,10 @@ class ScenarioModel(_Model):
         # Key names and values are those of terrapath.drive.options (a light module).
         if value is not None:
             from ..drive.options import validate_drive_section
-            from ..errors import InvalidParameter
 
-            try:
-                validate_drive_section(value, "drive")
-            except InvalidParameter as exc:
-                raise ValueError(str(exc).removeprefix("drive.").removeprefix("drive: ")) from None
+            # Errors name their path inside the section; an InvalidParameter is a ValueError, so
+            # pydantic keeps it (``ctx["error"]``) and _message puts its path under ``drive``.
+            validate_drive_section(value, ())
         return value
 
 
@@ -464,7 +467,10 @@ def _message(err: Mapping[str, Any]) -> tuple[list[Any], str]:
     if kind == "literal_error":
         return loc, f"must be one of {ctx.get('expected')}, got {got!r}"
     if kind == "value_error":
-        return loc, str(err["msg"]).removeprefix("Value error, ")
+        cause = ctx.get("error")
+        if isinstance(cause, TerrapathError):
+            return [*loc, *cause.path], cause.problem
+        return loc, str(cause) if cause is not None else str(err["msg"])
     return loc, f"{err['msg']}, got {got!r}"
 
 

@@ -1,8 +1,8 @@
 # seed-field-hidden: the report's reference field (seed-field) with obstacles the map does not
 # show. The hidden ones lie on or near the initial A* path and are discovered by the sensor while
 # driving (the report's on-line planner, its Figures 14 and 27): a circle across the path, a
-# wide rectangle (the section 8.1 "large obstacle" that only comes into view piece by piece), a
-# line across the route, and a point beside it. One moving obstacle (an animal, section 8.4)
+# wide rectangle (the report's 8.1 "large obstacle" that only comes into view piece by piece), a
+# line across the route, and a point beside it. One moving obstacle (an animal, the report's 8.4)
 # walks back and forth across the route.
 map:
   size_m: [100, 100]

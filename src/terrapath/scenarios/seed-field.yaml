@@ -1,4 +1,4 @@
-# seed-field: the report's reference field (DESIGN.md section 1).
+# seed-field: the report's reference field (docs/conventions.md, The reference vehicle and field).
 # 100 x 100 m at 1 m cells, i.i.d. random terrain cost per cell in [1, 3] (the report's style),
 # a dozen obstacles of the report's four shapes with their decaying cost fields (25 at the
 # edge, reach per shape as in the report), start (10, 10) heading east, goal (90, 90).

@@ -159,7 +159,7 @@ def check_point(value: Any, what: str) -> tuple[float, float]:
     return x, y
 
 
-def snap_endpoints(grid: GridMap, start: Any, goal: Any) -> tuple[int, int, int, int]:
+def snap_endpoints(grid: GridMap, start: PointLike, goal: PointLike) -> tuple[int, int, int, int]:
     """Cells ``(sx, sy, gx, gy)`` of start and goal; raises if off the map or lethal."""
     s = check_point(start, "start")
     g = check_point(goal, "goal")
@@ -180,6 +180,10 @@ def run_chunked(
     t0: float,
     *,
     min_chunk: int = 1024,
+    first_chunk: int = 4096,
+    max_chunk: int = 1 << 20,
+    time_share: float = 0.5,
+    max_growth: float | None = None,
 ) -> str | None:
     """Drive a resumable search kernel until it ends or a limit is hit.
 
@@ -188,6 +192,14 @@ def run_chunked(
     between chunks. ``step(todo)`` runs the kernel for at most ``todo`` expansions and returns
     True when it stopped only because it used them up; ``expansions()`` is the running total.
 
+    Parameters
+    ----------
+    min_chunk, first_chunk, max_chunk, time_share, max_growth
+        The chunk schedule, used only with ``max_time_s``: the first chunk is ``first_chunk``
+        expansions; each next one aims at ``time_share`` of the remaining time at the rate just
+        measured, clipped to ``[min_chunk, max_chunk]`` and (unless ``None``) to ``max_growth``
+        times the previous chunk. Without ``max_time_s`` one call runs up to ``max_expansions``.
+
     Returns
     -------
     str or None
@@ -195,7 +207,7 @@ def run_chunked(
     """
     max_exp = max_expansions if max_expansions is not None else _UNLIMITED
     deadline = None if max_time_s is None else t0 + max_time_s
-    chunk = 4096
+    chunk = first_chunk
     while True:
         todo = max_exp - expansions()
         if deadline is not None:
@@ -209,9 +221,12 @@ def run_chunked(
         if deadline is not None:
             if now >= deadline:
                 return "max_time_s"
-            # Aim the next chunk at about half the remaining time at the measured rate.
+            # Aim the next chunk at a share of the remaining time at the measured rate.
             rate = chunk / max(now - tk, 1e-6)
-            chunk = int(min(max(rate * (deadline - now) * 0.5, min_chunk), 1 << 20))
+            nxt = min(max(rate * (deadline - now) * time_share, min_chunk), max_chunk)
+            if max_growth is not None:
+                nxt = min(nxt, max_growth * chunk)
+            chunk = int(nxt)
 
 
 class WorkspaceCache:
@@ -240,6 +255,10 @@ class WorkspaceCache:
         del self._items[self._size :]
         return ws
 
+    def clear(self) -> None:
+        """Drop every entry (e.g. to time a query's set-up in a benchmark)."""
+        self._items.clear()
+
 
 class StampedWorkspace:
     """Base of the adapters' workspaces: per-query tags in a ``uint32`` ``stamp`` array.
@@ -249,7 +268,7 @@ class StampedWorkspace:
     clearing every array. Subclasses set ``stamp`` and ``tag = 0`` in ``__init__``.
     """
 
-    __slots__ = ()
+    __slots__ = ("stamp", "tag")
     stamp: np.ndarray
     tag: int
 

@@ -4,7 +4,7 @@ The adapter between the public API and the numba kernels of :mod:`terrapath._cor
 the options, snaps start and goal to their cells, keeps per-map buffers between queries, runs the
 kernel in chunks so that ``max_time_s`` can be honoured, and builds the :class:`PlanResult`.
 
-Graph and costs are those of DESIGN.md section 2: cell centres, 8 moves, a diagonal only when
+Graph and costs are those of docs/conventions.md, Cost: cell centres, 8 moves, a diagonal only when
 both orthogonal neighbours are free (the Moving AI rule), edge cost = step length x mean of the
 two cell costs, which is exactly ``path_cost`` (the line integral) of the segment. The heuristic is
 the octile distance x the map's minimum cost, x ``heuristic_weight``: with weight 1 the path is
@@ -22,11 +22,11 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .._core.astar import EXHAUSTED, FOUND, LIMIT, astar_search, build_move_mask, extract_path
+from .._core.astar import astar_search, build_move_mask, extract_path
 from .._core.heap import heap_new
 from .._core.jps import extract_jps_path, jps_search
 from .._core.jps_plus import (
@@ -35,20 +35,50 @@ from .._core.jps_plus import (
     jps_plus_search,
     jps_plus_start,
     nodes_new,
-    queue_new,
 )
 from .._core.landmarks import build_landmarks
-from ..config import check_search_limits
+from .._core.protocol import (
+    EXHAUSTED,
+    FOUND,
+    LIMIT,
+    N_FSTATE,
+    N_STATE_RQ,
+    ST_EXPANSIONS,
+    ST_NODE,
+    ST_STATUS,
+    new_state,
+)
+from .._core.radix_queue import queue_new
+from ..config import (
+    heuristic_weight_option,
+    max_expansions_option,
+    max_time_option,
+    option,
+    validate_options,
+)
 from ..errors import InvalidMap, InvalidParameter
 from ..maps.grid import GridMap
 from ..path.path import Path
-from ._common import StampedWorkspace, WorkspaceCache, run_chunked, snap_endpoints
+from ..types import PointLike
+from ._common import Query, StampedWorkspace, WorkspaceCache, run_chunked, snap_endpoints
 from .result import PlanResult, Status
+
+if TYPE_CHECKING:
+    from ..motion.vehicle import Vehicle
 
 __all__ = ["AStarOptions", "plan_astar", "prepare_jps"]
 
 _SQRT2 = math.sqrt(2.0)
 _JUMP_CHOICES = ("auto", "always", "never")
+
+
+def jump_points_from_bool(value: object) -> object:
+    """``True``/``False`` as the ``jump_points`` choices ``"always"``/``"never"``."""
+    if isinstance(value, (bool, np.bool_)):
+        return "always" if value else "never"
+    return value
+
+
 #: Largest JPS+ jump table (bytes) a map gets; beyond it JPS scans online. 8 bytes a cell:
 #: 256 MiB is a 5790 x 5790 map (a 4000 x 4000 map takes 128 MB).
 JPS_PLUS_MAX_BYTES = 1 << 28
@@ -88,26 +118,21 @@ class AStarOptions:
         The search then runs without the per-map jump tables, which record no closed set.
     """
 
-    heuristic_weight: float = 1.0
-    max_expansions: int | None = None
-    max_time_s: float | None = None
-    jump_points: str = "auto"
-    record_expanded: bool = False
+    heuristic_weight: float = heuristic_weight_option()
+    max_expansions: int | None = max_expansions_option()
+    max_time_s: float | None = max_time_option()
+    jump_points: str = option(
+        "auto",
+        choices=_JUMP_CHOICES,
+        fold_case=True,
+        convert=jump_points_from_bool,
+        label="str or bool",
+        hint="(or a bool)",
+    )
+    record_expanded: bool = option(False)
 
     def __post_init__(self) -> None:
-        check_search_limits(self)
-        jp = self.jump_points
-        if isinstance(jp, (bool, np.bool_)):
-            jp = "always" if jp else "never"
-        if not isinstance(jp, str) or jp.lower() not in _JUMP_CHOICES:
-            raise InvalidParameter(
-                f"jump_points: must be one of {', '.join(_JUMP_CHOICES)} (or a bool), got {self.jump_points!r}"
-            )
-        object.__setattr__(self, "jump_points", jp.lower())
-        if not isinstance(self.record_expanded, (bool, np.bool_)):
-            raise InvalidParameter(
-                f"record_expanded: must be True or False, got {self.record_expanded!r}"
-            )
+        validate_options(self)
 
 
 # ---------------------------------------------------------------------------- per-map workspace
@@ -129,8 +154,6 @@ class _Workspace(StampedWorkspace):
         "grid",
         "heap",
         "parent",
-        "stamp",
-        "tag",
         "uniform",
     )
 
@@ -252,6 +275,7 @@ class _JpsPlus:
         """Open tag of a new query (closed is tag + 1), cycling 2..254 in the byte ``seen``."""
         self.tag += 2
         if self.tag > 254:
+            assert self.seen is not None  # built with the table (ready())
             self.seen.fill(0)
             self.tag = 2
         return self.tag
@@ -309,16 +333,153 @@ def _octile(ax: int, ay: int, bx: int, by: int) -> float:
     return max(dx, dy) + (_SQRT2 - 1.0) * min(dx, dy)
 
 
+# ---------------------------------------------------------------------------- search steps
+def _use_jump_points(grid: GridMap, ws: _Workspace, opts: AStarOptions) -> bool:
+    """Whether this query runs jump point search (``jump_points`` and the map's uniformity)."""
+    if opts.jump_points == "always":
+        if not ws.uniform:
+            raise InvalidParameter(
+                "jump_points: 'always' needs a uniform-cost map (every free cell the same cost), "
+                f"got costs from {grid.min_cost:g} to {float(grid.cost[~grid.lethal].max()):g}"
+            )
+        return True
+    return opts.jump_points == "auto" and ws.uniform and opts.heuristic_weight == 1.0
+
+
+def _jps_plus_ready(jp: _JpsPlus | None, opts: AStarOptions) -> bool:
+    """Whether a JPS query runs JPS+ (the map has paid for its table, see :class:`_JpsPlus`).
+
+    The radix queue of JPS+ needs monotone keys, which a weighted heuristic breaks, so ``w > 1``
+    (and a map's first queries) scan online with the binary heap; JPS+ records no closed set, so
+    ``record_expanded`` does too.
+    """
+    return (
+        jp is not None and opts.heuristic_weight == 1.0 and not opts.record_expanded and jp.ready()
+    )
+
+
+def _seed_heap(ws: _Workspace, s: int, h0: float) -> tuple[int, np.ndarray, np.ndarray]:
+    """Open the start ``s`` (key ``h0``) in the binary heap: ``(tag, state, fstate)``."""
+    tag = ws.next_tag()
+    ws.stamp[s] = tag
+    ws.g[s] = 0.0
+    ws.parent[s] = -1
+    keys, ties, items = ws.heap
+    keys[0], ties[0], items[0] = h0, 0.0, s
+    return tag, new_state(1, s), np.array([np.inf])
+
+
+def _seed_jps_plus(jp: _JpsPlus, s: int, t: int) -> tuple[int, np.ndarray, np.ndarray]:
+    """Open the start ``s`` in the radix queue of JPS+: ``(tag, state, fstate)``."""
+    tag = jp.next_tag()
+    assert jp.queue is not None  # built with the table (jp.ready())
+    rk, rg, ri, rn, heads = jp.queue
+    state = np.zeros(N_STATE_RQ, dtype=np.int64)
+    fstate = np.zeros(N_FSTATE)
+    jps_plus_start(s, t, jp.ws.W, jp.nodes, jp.seen, tag, rk, rg, ri, rn, heads, state, fstate)
+    return tag, state, fstate
+
+
+def _run_heap(
+    q: Query[AStarOptions],
+    ws: _Workspace,
+    use_jps: bool,
+    t: int,
+    tag: int,
+    state: np.ndarray,
+    fstate: np.ndarray,
+) -> str | None:
+    """Run A* (or online JPS) to the goal ``t`` in chunks; returns the limit that stopped it."""
+    opts = q.options
+    w = opts.heuristic_weight
+    heap = list(ws.heap)
+    if use_jps:
+
+        def step(todo: int) -> bool:
+            heap[:] = jps_search(
+                ws.free, ws.W, t, w, ws.g, ws.parent, ws.stamp, tag, *heap, state, fstate, todo
+            )
+            return state[ST_STATUS] == LIMIT
+    else:
+        hcost, mask, hscale = ws.hcost, ws.mask, w * q.grid.min_cost
+
+        def step(todo: int) -> bool:
+            heap[:] = astar_search(
+                hcost,
+                mask,
+                ws.W,
+                t,
+                hscale,
+                ws.g,
+                ws.parent,
+                ws.stamp,
+                tag,
+                *heap,
+                state,
+                fstate,
+                todo,
+            )
+            return state[ST_STATUS] == LIMIT
+
+    limit_hit = run_chunked(
+        step, lambda: int(state[ST_EXPANSIONS]), opts.max_expansions, opts.max_time_s, q.t0
+    )
+    ws.heap = (heap[0], heap[1], heap[2])
+    return limit_hit
+
+
+def _run_jps_plus(
+    q: Query[AStarOptions],
+    jp: _JpsPlus,
+    t: int,
+    tag: int,
+    state: np.ndarray,
+    fstate: np.ndarray,
+    landmarks: tuple[np.ndarray, np.ndarray],
+) -> str | None:
+    """Run JPS+ to the goal ``t`` in chunks; returns the limit that stopped it."""
+    opts = q.options
+    free, table, W, nodes, seen = jp.ws.free, jp.table, jp.ws.W, jp.nodes, jp.seen
+    lm, lg = landmarks
+    assert jp.queue is not None
+    rk, rg, ri, rn, heads = jp.queue
+    radix = [rk, rg, ri, rn]
+
+    def step(todo: int) -> bool:
+        radix[:] = jps_plus_search(
+            free, table, W, t, nodes, seen, tag, *radix, heads, state, fstate, todo, lm, lg
+        )
+        return state[ST_STATUS] == LIMIT
+
+    limit_hit = run_chunked(
+        step, lambda: int(state[ST_EXPANSIONS]), opts.max_expansions, opts.max_time_s, q.t0
+    )
+    jp.queue = (radix[0], radix[1], radix[2], radix[3], heads)
+    return limit_hit
+
+
+def _extract_cells(ws: _Workspace, jps_plus: bool, use_jps: bool, node: int) -> tuple[Any, float]:
+    """Flat cells of the path from the start to ``node`` and its cost in cell units."""
+    if jps_plus:
+        nodes = ws.jps.nodes
+        assert nodes is not None
+        cells = extract_jps_path(nodes["parent"], node, ws.W)
+        return cells, float(nodes["g"][node]) * ws.grid.min_cost
+    if use_jps:
+        return extract_jps_path(ws.parent, node, ws.W), float(ws.g[node]) * ws.grid.min_cost
+    return extract_path(ws.parent, node), float(ws.g[node])
+
+
 # ---------------------------------------------------------------------------- adapter
 def plan_astar(
     grid: GridMap,
-    start: Any,
-    goal: Any,
+    start: PointLike,
+    goal: PointLike,
     options: AStarOptions | None = None,
     *,
     heading: float = 0.0,
     goal_heading: float | None = None,
-    vehicle: Any = None,
+    vehicle: Vehicle | None = None,
 ) -> PlanResult:
     """Plan an 8-connected cell path from ``start`` to ``goal`` with A* (or jump point search).
 
@@ -352,158 +513,82 @@ def plan_astar(
     InvalidParameter
         ``jump_points="always"`` on a map whose free cells do not all have the same cost.
     """
-    t0 = time.perf_counter()
-    opts = options if options is not None else AStarOptions()
-    if not isinstance(opts, AStarOptions):
-        raise InvalidParameter(f"options: must be an AStarOptions, got {type(opts).__name__}")
+    q = Query.begin("astar", grid, options, AStarOptions)
     sx, sy, gx, gy = snap_endpoints(grid, start, goal)
     ws = workspace(grid)
-    w = opts.heuristic_weight
-    if opts.jump_points == "always":
-        if not ws.uniform:
-            raise InvalidParameter(
-                "jump_points: 'always' needs a uniform-cost map (every free cell the same cost), "
-                f"got costs from {grid.min_cost:g} to {float(grid.cost[~grid.lethal].max()):g}"
-            )
-        use_jps = True
-    else:
-        use_jps = opts.jump_points == "auto" and ws.uniform and w == 1.0
-    stats: dict[str, Any] = {
-        "jump_points": use_jps,
-        "heuristic_weight": w,
-        "start_cell": (sx, sy),
-        "goal_cell": (gx, gy),
-    }
-    s, t = ws.flat(sx, sy), ws.flat(gx, gy)
-    # JPS+ (precomputed jump distances and landmarks, radix queue) for exact searches on maps
-    # that have paid for it; its queue needs monotone keys, which a weighted heuristic breaks, so
-    # w > 1 (and a map's first queries) scan online with the binary heap.
-    jp = ws.jps if use_jps else None
-    table = (
-        jp.table
-        if jp is not None and w == 1.0 and not opts.record_expanded and jp.ready()
-        else None
+    use_jps = _use_jump_points(grid, ws, q.options)
+    jps_plus = _jps_plus_ready(ws.jps if use_jps else None, q.options)
+    q.stats.update(
+        jump_points=use_jps,
+        heuristic_weight=q.options.heuristic_weight,
+        start_cell=(sx, sy),
+        goal_cell=(gx, gy),
+        jps_plus=jps_plus,
     )
-    stats["jps_plus"] = table is not None
-    if table is not None:
-        tag = jp.next_tag()
-        nodes, seen = jp.nodes, jp.seen
-        lm, lg = jp.goal_row(t)
-        stats["landmarks"] = lg.shape[0]
-        rk, rg, ri, rn, heads = jp.queue
-        state = np.zeros(6, dtype=np.int64)
-        fstate = np.zeros(1)
-        jps_plus_start(s, t, ws.W, nodes, seen, tag, rk, rg, ri, rn, heads, state, fstate)
-    else:
-        tag = ws.next_tag()
-        ws.stamp[s] = tag
-        ws.g[s] = 0.0
-        ws.parent[s] = -1
-        keys, ties, items = ws.heap
-        h0 = _octile(sx, sy, gx, gy) * (w if use_jps else w * grid.min_cost)
-        keys[0], ties[0], items[0] = h0, 0.0, s
-        state = np.array([1, 0, s, 0], dtype=np.int64)
-        fstate = np.array([np.inf])
-    ts = time.perf_counter()
-    if table is not None:
-        radix = [rk, rg, ri, rn]
+    s, t = ws.flat(sx, sy), ws.flat(gx, gy)
+    h0 = _octile(sx, sy, gx, gy)
+    tag, state, limit_hit = _search(q, ws, use_jps, jps_plus, s, t, h0)
+    return _result(q, ws, use_jps, jps_plus, tag, state, limit_hit, heading)
 
-        def step(todo: int) -> bool:
-            radix[:] = jps_plus_search(
-                ws.free,
-                table,
-                ws.W,
-                t,
-                nodes,
-                seen,
-                tag,
-                *radix,
-                heads,
-                state,
-                fstate,
-                todo,
-                lm,
-                lg,
-            )
-            return state[3] == LIMIT
-    else:
-        heap = [keys, ties, items]
 
-        def step(todo: int) -> bool:
-            if use_jps:
-                heap[:] = jps_search(
-                    ws.free, ws.W, t, w, ws.g, ws.parent, ws.stamp, tag, *heap, state, fstate, todo
-                )
-            else:
-                heap[:] = astar_search(
-                    ws.hcost,
-                    ws.mask,
-                    ws.W,
-                    t,
-                    w * grid.min_cost,
-                    ws.g,
-                    ws.parent,
-                    ws.stamp,
-                    tag,
-                    *heap,
-                    state,
-                    fstate,
-                    todo,
-                )
-            return state[3] == LIMIT
+def _search(
+    q: Query[AStarOptions],
+    ws: _Workspace,
+    use_jps: bool,
+    jps_plus: bool,
+    s: int,
+    t: int,
+    octile: float,
+) -> tuple[int, np.ndarray, str | None]:
+    """Seed the queue with ``s`` and run the chosen variant to ``t``: ``(tag, state, limit)``.
 
-    limit_hit = run_chunked(step, lambda: int(state[1]), opts.max_expansions, opts.max_time_s, t0)
-    if table is not None:
-        rk, rg, ri, rn = radix
+    ``octile`` is the start's octile distance to the goal in cells. A JPS map's search time
+    counts towards building its JPS+ data (the ski-rental rule of :class:`_JpsPlus`).
+    """
+    w = q.options.heuristic_weight
+    jp = ws.jps if use_jps else None
+    if jps_plus:
+        assert jp is not None
+        landmarks = jp.goal_row(t)
+        q.stats["landmarks"] = landmarks[1].shape[0]
+        tag, state, fstate = _seed_jps_plus(jp, s, t)
+        ts = time.perf_counter()
+        limit_hit = _run_jps_plus(q, jp, t, tag, state, fstate, landmarks)
     else:
-        keys, ties, items = heap
+        tag, state, fstate = _seed_heap(ws, s, octile * (w if use_jps else w * ws.grid.min_cost))
+        ts = time.perf_counter()
+        limit_hit = _run_heap(q, ws, use_jps, t, tag, state, fstate)
     if jp is not None:
         jp.spent_s += time.perf_counter() - ts
-    if table is not None:
-        jp.queue = (rk, rg, ri, rn, heads)
-    else:
-        ws.heap = (keys, ties, items)
-    expansions = int(state[1])
-    status_code = int(state[3])
+    return tag, state, limit_hit
+
+
+def _result(
+    q: Query[AStarOptions],
+    ws: _Workspace,
+    use_jps: bool,
+    jps_plus: bool,
+    tag: int,
+    state: np.ndarray,
+    limit_hit: str | None,
+    heading: float,
+) -> PlanResult:
+    """No path, the path to the goal, or (a limit hit) the path to the best cell reached."""
+    grid, opts = q.grid, q.options
+    expansions = int(state[ST_EXPANSIONS])
+    code = int(state[ST_STATUS])
     if opts.record_expanded:
         ex, ey = ws.cells(np.flatnonzero(ws.stamp == tag + 1))
-        stats["expanded_xy"] = grid.cells_to_world(ex, ey).reshape(-1, 2)
-    if status_code == EXHAUSTED:
-        return PlanResult(
-            Status.NO_PATH,
-            None,
-            math.inf,
-            math.inf,
-            expansions,
-            time.perf_counter() - t0,
-            "astar",
-            stats,
-        )
-    node = int(state[2])
-    if table is not None:
-        cells = extract_jps_path(nodes["parent"], node, ws.W)
-        cost_cells = float(nodes["g"][node]) * grid.min_cost
-    elif use_jps:
-        cells = extract_jps_path(ws.parent, node, ws.W)
-        cost_cells = float(ws.g[node]) * grid.min_cost
-    else:
-        cells = extract_path(ws.parent, node)
-        cost_cells = float(ws.g[node])
+        q.stats["expanded_xy"] = grid.cells_to_world(ex, ey).reshape(-1, 2)
+    if code == EXHAUSTED:
+        return q.no_path(expansions)
+    cells, cost_cells = _extract_cells(ws, jps_plus, use_jps, int(state[ST_NODE]))
     ix, iy = ws.cells(cells)
     path = Path.from_xy(grid.cells_to_world(ix, iy), start_yaw=heading)
-    if status_code == FOUND:
-        status = Status.EXACT if w == 1.0 else Status.APPROXIMATE
+    if code == FOUND:
+        status = Status.EXACT if opts.heuristic_weight == 1.0 else Status.APPROXIMATE
     else:
         status = Status.TIMEOUT
-        stats["limit"] = limit_hit
-        stats["reached_cell"] = (int(ix[-1]), int(iy[-1]))
-    return PlanResult(
-        status,
-        path,
-        float(grid.cells_to_metres(cost_cells)),
-        path.length,
-        expansions,
-        time.perf_counter() - t0,
-        "astar",
-        stats,
-    )
+        q.stats["limit"] = limit_hit
+        q.stats["reached_cell"] = (int(ix[-1]), int(iy[-1]))
+    return q.found(status, path, grid.cells_to_metres(cost_cells), expansions)

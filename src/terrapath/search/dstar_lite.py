@@ -51,39 +51,28 @@ from .._core import field_dstar_incremental as FI
 from .._core.astar import build_move_mask
 from .._core.field_dstar import EXTRACT_OK, extract_path, start_cost, start_margin, usable_nodes
 from .._core.heap import heap_new
-from .._core.segment import polyline_cost
+from .._core.protocol import EXHAUSTED, ST_EXPANSIONS, ST_HEAP_SIZE, ST_STATUS, new_state
+from .._core.segment import SNAP_CELLS, polyline_cost
 from ..config import check_range
 from ..errors import GoalBlocked, InvalidMap, InvalidParameter, StartBlocked
 from ..maps.grid import GridMap
-from ..path.metrics import _to_cells
 from ..path.path import Path
-from ._common import check_point
-from .field_dstar import _check_free, _to_padded
+from ..types import PointLike
+from ._common import Query, check_point
+from .field_dstar import check_touches_free, padded_point, touches_free
+from .registry import INCREMENTAL_METHODS
 from .result import PlanResult, Status
 
 __all__ = ["INCREMENTAL_METHODS", "IncrementalPlanner"]
 
-#: methods of :class:`IncrementalPlanner`
-INCREMENTAL_METHODS = ("astar", "field-dstar")
 _UNLIMITED = 1 << 62
 _INV_SQRT2 = 1.0 / math.sqrt(2.0)
 _OCT = math.sqrt(2.0) - 1.0
 
 
-def _no_path(
-    reason: str, expansions: int, t0: float, method: str, stats: dict[str, Any]
-) -> PlanResult:
-    stats["reason"] = reason
-    return PlanResult(
-        Status.NO_PATH,
-        None,
-        math.inf,
-        math.inf,
-        expansions,
-        time.perf_counter() - t0,
-        method,
-        stats,
-    )
+def _query(method: str, grid: GridMap) -> Query[None]:
+    """A :class:`Query` for one ``plan`` call (the incremental planners have no options class)."""
+    return Query(method, grid, None, time.perf_counter())
 
 
 class IncrementalPlanner:
@@ -128,7 +117,11 @@ class IncrementalPlanner:
     """
 
     def __init__(
-        self, grid: GridMap, goal: Any, method: str = "astar", heuristic_weight: float = 1.0
+        self,
+        grid: GridMap,
+        goal: PointLike,
+        method: str = "astar",
+        heuristic_weight: float = 1.0,
     ) -> None:
         if not isinstance(grid, GridMap):
             raise InvalidParameter(f"grid: must be a GridMap, got {type(grid).__name__}")
@@ -261,7 +254,7 @@ class IncrementalPlanner:
         self._engine.update(flat // nx, flat % nx, c)
         return int(flat.size)
 
-    def plan(self, start: Any, *, heading: float = 0.0) -> PlanResult:
+    def plan(self, start: PointLike, *, heading: float = 0.0) -> PlanResult:
         """Plan from ``start`` to the goal on the current map, reusing the previous search.
 
         Parameters
@@ -375,10 +368,10 @@ class _DStarLite:
         dx, dy = abs(px - qx), abs(py - qy)
         return max(dx, dy) + _OCT * min(dx, dy)
 
-    def plan(self, start: Any, heading: float) -> PlanResult:
-        t0 = time.perf_counter()
+    def plan(self, start: PointLike, heading: float) -> PlanResult:
         o = self.o
         grid = o._geometry
+        q = _query("astar", grid)
         s_xy = check_point(start, "start")
         sx, sy = grid.world_to_cell(*s_xy, what="start")
         if self.free[self.flat(sx, sy)] == 0:
@@ -386,16 +379,17 @@ class _DStarLite:
                 f"start: ({s_xy[0]:g}, {s_xy[1]:g}) m lies in lethal cell (ix={sx}, iy={sy})"
             )
         s = self.flat(sx, sy)
-        stats: dict[str, Any] = {
-            "heuristic_weight": o._w,
-            "incremental": True,
-            "rebuilt": False,
-            "jump_points": False,
-            "start_cell": (sx, sy),
-            "goal_cell": self.goal_cell,
-        }
+        stats = q.stats
+        stats.update(
+            heuristic_weight=o._w,
+            incremental=True,
+            rebuilt=False,
+            jump_points=False,
+            start_cell=(sx, sy),
+            goal_cell=self.goal_cell,
+        )
         if self.free[self.goal] == 0:
-            return _no_path("goal blocked", 0, t0, "astar", stats)
+            return q.no_path(0, reason="goal blocked")
         keys, ties, items = self.heap
         if not self.searched:
             self.g.fill(np.inf)
@@ -423,7 +417,7 @@ class _DStarLite:
         elif s != self.last:
             self.km += self.hscale * self._octile(self.last, s)
             self.last = s
-        state = np.array([self.size, 0, 0], dtype=np.int64)
+        state = new_state(self.size)
         keys, ties, items = DL.search(
             self.hcost,
             self.mask,
@@ -444,10 +438,10 @@ class _DStarLite:
             _UNLIMITED,
         )
         self.heap = (keys, ties, items)
-        self.size = int(state[0])
-        expansions = int(state[1])
-        if int(state[2]) == DL.EXHAUSTED:
-            return _no_path("goal unreachable", expansions, t0, "astar", stats)
+        self.size = int(state[ST_HEAP_SIZE])
+        expansions = int(state[ST_EXPANSIONS])
+        if int(state[ST_STATUS]) == EXHAUSTED:
+            return q.no_path(expansions, reason="goal unreachable")
         code, nodes, n, cost_cells = DL.extract(
             self.hcost, self.mask, self.W, s, self.goal, self.g, self.H * self.W
         )
@@ -459,16 +453,7 @@ class _DStarLite:
         iy, ix = np.divmod(nodes[:n], self.W)
         path = Path.from_xy(grid.cells_to_world(ix - 1, iy - 1), start_yaw=heading)
         stats["g_start"] = float(grid.cells_to_metres(float(self.rhs[s])))
-        return PlanResult(
-            Status.EXACT,
-            path,
-            float(grid.cells_to_metres(cost_cells)),
-            path.length,
-            expansions,
-            time.perf_counter() - t0,
-            "astar",
-            stats,
-        )
+        return q.found(Status.EXACT, path, grid.cells_to_metres(cost_cells), expansions)
 
 
 # ---------------------------------------------------------------------------- Field D*
@@ -490,8 +475,10 @@ class _FieldDStar:
         self.cell = cell.reshape(-1)
         self.usable = usable_nodes(self.cell, self.WN, self.HN)
         g_cell = grid.world_to_cell(*owner._goal, what="goal")
-        self.gx, self.gy = _to_padded(grid, owner._goal)
-        _check_free(self, self.gx, self.gy, owner._goal, g_cell, "goal", GoalBlocked)
+        self.gx, self.gy = padded_point(grid, owner._goal)
+        check_touches_free(
+            self.cell, self.WN, self.gx, self.gy, owner._goal, g_cell, "goal", GoalBlocked
+        )
         self.g = np.empty(n)
         self.rhs = np.empty(n)
         self.kc1 = np.empty(n)
@@ -545,23 +532,18 @@ class _FieldDStar:
         )
         self.heap = (keys, ties, items)
 
-    def _touches_free(self, px: float, py: float) -> bool:
-        i0, j0 = math.floor(px), math.floor(py)
-        xs = (i0 - 1, i0) if i0 == px else (i0,)
-        ys = (j0 - 1, j0) if j0 == py else (j0,)
-        return any(math.isfinite(self.cell[j * self.WN + i]) for j in ys for i in xs)
-
-    def plan(self, start: Any, heading: float) -> PlanResult:
-        t0 = time.perf_counter()
+    def plan(self, start: PointLike, heading: float) -> PlanResult:
         o = self.o
         grid = o._geometry
+        q = _query("field-dstar", grid)
         s_xy = check_point(start, "start")
         s_cell = grid.world_to_cell(*s_xy, what="start")
-        sx, sy = _to_padded(grid, s_xy)
-        _check_free(self, sx, sy, s_xy, s_cell, "start", StartBlocked)
-        stats: dict[str, Any] = {"heuristic_weight": o._w, "incremental": True, "rebuilt": False}
-        if not self._touches_free(self.gx, self.gy):
-            return _no_path("goal blocked", 0, t0, "field-dstar", stats)
+        sx, sy = padded_point(grid, s_xy)
+        check_touches_free(self.cell, self.WN, sx, sy, s_xy, s_cell, "start", StartBlocked)
+        stats = q.stats
+        stats.update(heuristic_weight=o._w, incremental=True, rebuilt=False)
+        if not touches_free(self.cell, self.WN, self.gx, self.gy):
+            return q.no_path(0, reason="goal blocked")
         keys, ties, items = self.heap
         if not self.searched:
             self.g.fill(np.inf)
@@ -597,7 +579,7 @@ class _FieldDStar:
             self.km += self.hw * math.hypot(sx - self.last[0], sy - self.last[1])
             self.last = (sx, sy)
         margin = start_margin(self.cell, self.WN, sx, sy, self.hw)
-        state = np.array([self.size, 0, 0], dtype=np.int64)
+        state = new_state(self.size)
         fstate = np.array([start_cost(self.cell, self.g, self.WN, sx, sy, self.gx, self.gy)])
         keys, ties, items = FI.search(
             self.cell,
@@ -624,12 +606,12 @@ class _FieldDStar:
             _UNLIMITED,
         )
         self.heap = (keys, ties, items)
-        self.size = int(state[0])
-        expansions = int(state[1])
+        self.size = int(state[ST_HEAP_SIZE])
+        expansions = int(state[ST_EXPANSIONS])
         g_start = float(start_cost(self.cell, self.g, self.WN, sx, sy, self.gx, self.gy))
         stats["g_start"] = float(grid.cells_to_metres(g_start))
-        if int(state[2]) == FI.EXHAUSTED or not math.isfinite(g_start):
-            return _no_path("goal unreachable", expansions, t0, "field-dstar", stats)
+        if int(state[ST_STATUS]) == EXHAUSTED or not math.isfinite(g_start):
+            return q.no_path(expansions, reason="goal unreachable")
         max_steps = 4 * self.WN * self.HN + 16
         ecode, xs, ys, n, _ = extract_path(
             self.cell, self.g, self.WN, sx, sy, self.gx, self.gy, max_steps
@@ -647,7 +629,7 @@ class _FieldDStar:
         keep[1:] = (np.diff(xy, axis=0) != 0.0).any(axis=1)
         xy = xy[keep]
         # path_cost on the current costs without building a GridMap snapshot (O(cells)).
-        gc = _to_cells(grid, xy)
+        gc = grid.world_to_lattice(xy, reader_snap_cells=SNAP_CELLS)
         cost_cells = polyline_cost(
             self.o._cost, np.ascontiguousarray(gc[:, 0]), np.ascontiguousarray(gc[:, 1])
         )
@@ -657,13 +639,4 @@ class _FieldDStar:
                 "this is a bug in terrapath, please report it"
             )
         path = Path.from_xy(xy, start_yaw=heading)
-        return PlanResult(
-            Status.EXACT,
-            path,
-            float(grid.cells_to_metres(cost_cells)),
-            path.length,
-            expansions,
-            time.perf_counter() - t0,
-            "field-dstar",
-            stats,
-        )
+        return q.found(Status.EXACT, path, grid.cells_to_metres(cost_cells), expansions)

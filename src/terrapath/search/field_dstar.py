@@ -15,39 +15,59 @@ the closed-form cost of crossing the adjacent cell to a point of that edge, with
 interpolated linearly along the edge. The reported ``cost`` is the exact line integral of cell cost
 along the extracted polyline (``path_cost``), which differs slightly from the interpolated
 ``stats["g_start"]``. A returned path never enters a lethal cell, runs between two lethal cells or
-squeezes through a corner shared by two diagonally touching lethal cells (DESIGN.md section 2):
+squeezes through a corner shared by two diagonally touching lethal cells (docs/conventions.md):
 the adapter checks it with the exact segment kernel and raises rather than return a blocked path.
 """
 
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .._core.field_dstar import (
-    EXHAUSTED,
     EXTRACT_OK,
-    FOUND,
-    LIMIT,
     extract_path,
     search,
     seed_goal,
     start_cost,
     usable_nodes,
 )
-from ..config import check_search_limits
-from ..errors import GoalBlocked, InvalidMap, InvalidParameter, StartBlocked
+from .._core.protocol import (
+    EXHAUSTED,
+    FOUND,
+    FS_G_START,
+    LIMIT,
+    ST_EXPANSIONS,
+    ST_STATUS,
+    new_state,
+)
+from ..config import (
+    heuristic_weight_option,
+    max_expansions_option,
+    max_time_option,
+    validate_options,
+)
+from ..errors import GoalBlocked, InvalidMap, StartBlocked
 from ..maps.grid import GridMap
 from ..path.metrics import path_cost
 from ..path.path import Path
-from ._common import WorkspaceCache, check_point, run_chunked
+from ..types import PointLike
+from ._common import Query, WorkspaceCache, check_point, run_chunked
 from .result import PlanResult, Status
 
-__all__ = ["FieldDStarOptions", "plan_field_dstar"]
+if TYPE_CHECKING:
+    from ..motion.vehicle import Vehicle
+
+__all__ = [
+    "FieldDStarOptions",
+    "check_touches_free",
+    "padded_point",
+    "plan_field_dstar",
+    "touches_free",
+]
 
 _METHOD = "field-dstar"
 _INV_SQRT2 = 1.0 / math.sqrt(2.0)
@@ -75,12 +95,12 @@ class FieldDStarOptions:
         Same, for wall time in seconds (> 0); checked every few thousand expansions.
     """
 
-    heuristic_weight: float = 1.0
-    max_expansions: int | None = None
-    max_time_s: float | None = None
+    heuristic_weight: float = heuristic_weight_option()
+    max_expansions: int | None = max_expansions_option()
+    max_time_s: float | None = max_time_option()
 
     def __post_init__(self) -> None:
-        check_search_limits(self)
+        validate_options(self)
 
 
 # ---------------------------------------------------------------------------- per-map workspace
@@ -125,8 +145,15 @@ def _workspace(grid: GridMap) -> _Workspace:
     return _WORKSPACES.get(grid)
 
 
-def _to_padded(grid: GridMap, xy: tuple[float, float]) -> tuple[float, float]:
-    """World metres -> padded cell units (real corner (X, Y) is (X + 1, Y + 1)), snapped to lines."""
+def padded_point(grid: GridMap, xy: tuple[float, float]) -> tuple[float, float]:
+    """World metres -> padded cell units (real corner (X, Y) is (X + 1, Y + 1)), snapped to lines.
+
+    The lattice of the Field D* kernels (one-shot and incremental) has a one-cell lethal border.
+
+    >>> import numpy as np
+    >>> padded_point(GridMap(np.ones((4, 4)), resolution=0.5), (1.0, 0.25))
+    (3.0, 1.5)
+    """
     p = grid.world_to_grid(xy)
     out = []
     for v in (float(p[0]), float(p[1])):
@@ -135,43 +162,50 @@ def _to_padded(grid: GridMap, xy: tuple[float, float]) -> tuple[float, float]:
     return out[0], out[1]
 
 
-def _check_free(
-    ws: _Workspace,
+def touches_free(cell: np.ndarray, wn: int, px: float, py: float) -> bool:
+    """Whether some free cell's closed square contains the padded point ``(px, py)``.
+
+    ``cell`` holds the padded flat cell costs (row stride ``wn``, ``inf`` for lethal).
+    """
+    i0, j0 = math.floor(px), math.floor(py)
+    xs = (i0 - 1, i0) if i0 == px else (i0,)
+    ys = (j0 - 1, j0) if j0 == py else (j0,)
+    return any(math.isfinite(cell[j * wn + i]) for j in ys for i in xs)
+
+
+def check_touches_free(
+    cell: np.ndarray,
+    wn: int,
     px: float,
     py: float,
     xy: tuple[float, float],
-    cell: tuple[int, int],
+    cell_ix: tuple[int, int],
     what: str,
     err: type,
 ) -> None:
-    """Raise ``err`` unless some free cell's closed square contains the padded point.
+    """Raise ``err`` unless :func:`touches_free` (the point ``xy``, in cell ``cell_ix``).
 
     A corner-lattice planner takes points on cell edges and corners as they are (the Anya and
     Polyanya benchmarks put start and goal on corners), so a point on the boundary of a free cell
     is not blocked even where the half-open rule of ``GridMap.world_to_cell`` names a lethal cell.
     """
-    i0, j0 = math.floor(px), math.floor(py)
-    xs = (i0 - 1, i0) if i0 == px else (i0,)
-    ys = (j0 - 1, j0) if j0 == py else (j0,)
-    for j in ys:
-        for i in xs:
-            if math.isfinite(ws.cell[j * ws.WN + i]):
-                return
-    raise err(
-        f"{what}: ({xy[0]:g}, {xy[1]:g}) m lies in lethal cell (ix={cell[0]}, iy={cell[1]}) and touches no free cell"
-    )
+    if not touches_free(cell, wn, px, py):
+        raise err(
+            f"{what}: ({xy[0]:g}, {xy[1]:g}) m lies in lethal cell (ix={cell_ix[0]}, "
+            f"iy={cell_ix[1]}) and touches no free cell"
+        )
 
 
 # ---------------------------------------------------------------------------- adapter
 def plan_field_dstar(
     grid: GridMap,
-    start: Any,
-    goal: Any,
+    start: PointLike,
+    goal: PointLike,
     options: FieldDStarOptions | None = None,
     *,
     heading: float = 0.0,
     goal_heading: float | None = None,
-    vehicle: Any = None,
+    vehicle: Vehicle | None = None,
 ) -> PlanResult:
     """Plan an any-angle path from ``start`` to ``goal`` with Field D*.
 
@@ -208,19 +242,17 @@ def plan_field_dstar(
     RuntimeError
         If the extracted path fails the exact blocking check (a bug: please report it).
     """
-    t0 = time.perf_counter()
-    opts = options if options is not None else FieldDStarOptions()
-    if not isinstance(opts, FieldDStarOptions):
-        raise InvalidParameter(f"options: must be a FieldDStarOptions, got {type(opts).__name__}")
+    q = Query.begin(_METHOD, grid, options, FieldDStarOptions)
+    opts = q.options
     s_xy = check_point(start, "start")
     g_xy = check_point(goal, "goal")
     s_cell = grid.world_to_cell(*s_xy, what="start")  # OutOfBounds off the map
     g_cell = grid.world_to_cell(*g_xy, what="goal")
-    sx, sy = _to_padded(grid, s_xy)
-    gx, gy = _to_padded(grid, g_xy)
+    sx, sy = padded_point(grid, s_xy)
+    gx, gy = padded_point(grid, g_xy)
     ws = _workspace(grid)
-    _check_free(ws, sx, sy, s_xy, s_cell, "start", StartBlocked)
-    _check_free(ws, gx, gy, g_xy, g_cell, "goal", GoalBlocked)
+    check_touches_free(ws.cell, ws.WN, sx, sy, s_xy, s_cell, "start", StartBlocked)
+    check_touches_free(ws.cell, ws.WN, gx, gy, g_xy, g_cell, "goal", GoalBlocked)
     w = opts.heuristic_weight
     # The heuristic is w x min_cost x Euclidean distance / sqrt(2): with the full Euclidean
     # lower bound the keys are not monotone under interpolation (a node's value needs *both* ends
@@ -234,7 +266,7 @@ def plan_field_dstar(
     rhs.fill(np.inf)
     keys, ties, items, pos = ws.heap
     size = seed_goal(ws.cell, ws.usable, ws.WN, gx, gy, sx, sy, hw, rhs, keys, ties, items, pos)
-    state = np.array([size, 0, 0, 0], dtype=np.int64)
+    state = new_state(size, -1, 0)  # no best node; + re-expansions
     fstate = np.array([start_cost(ws.cell, g, ws.WN, sx, sy, gx, gy)])
 
     def step(todo: int) -> bool:
@@ -258,38 +290,19 @@ def plan_field_dstar(
             fstate,
             todo,
         )
-        return state[2] == LIMIT
+        return state[ST_STATUS] == LIMIT
 
-    limit_hit = run_chunked(step, lambda: int(state[1]), opts.max_expansions, opts.max_time_s, t0)
-    expansions = int(state[1])
-    stats: dict[str, Any] = {
-        "heuristic_weight": w,
-        "g_start": float(grid.cells_to_metres(float(fstate[0]))),
-    }
-    code = int(state[2])
+    limit_hit = run_chunked(
+        step, lambda: int(state[ST_EXPANSIONS]), opts.max_expansions, opts.max_time_s, q.t0
+    )
+    expansions = int(state[ST_EXPANSIONS])
+    g_start = float(grid.cells_to_metres(float(fstate[FS_G_START])))
+    q.stats.update(heuristic_weight=w, g_start=g_start)
+    code = int(state[ST_STATUS])
     if code == EXHAUSTED:
-        return PlanResult(
-            Status.NO_PATH,
-            None,
-            math.inf,
-            math.inf,
-            expansions,
-            time.perf_counter() - t0,
-            _METHOD,
-            stats,
-        )
+        return q.no_path(expansions)
     if code == LIMIT:
-        stats["limit"] = limit_hit
-        return PlanResult(
-            Status.TIMEOUT,
-            None,
-            math.inf,
-            math.inf,
-            expansions,
-            time.perf_counter() - t0,
-            _METHOD,
-            stats,
-        )
+        return q.timeout(expansions, limit_hit)
     assert code == FOUND
     max_steps = 4 * ws.WN * ws.HN + 16
     ecode, xs, ys, n, _ = extract_path(ws.cell, g, ws.WN, sx, sy, gx, gy, max_steps)
@@ -313,6 +326,4 @@ def plan_field_dstar(
         )
     path = Path.from_xy(xy, start_yaw=heading)
     status = Status.EXACT if w == 1.0 else Status.APPROXIMATE
-    return PlanResult(
-        status, path, cost, path.length, expansions, time.perf_counter() - t0, _METHOD, stats
-    )
+    return q.found(status, path, cost, expansions)

@@ -8,12 +8,11 @@ searches whose steps cost at least the grid path's (Hybrid A* uses it that way).
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
 from .._core.dijkstra import dijkstra_field
 from ..maps.grid import GridMap
+from ..types import PointLike
 from ._common import check_point
 from .astar import workspace
 
@@ -23,7 +22,7 @@ _FIELDS: list[tuple[GridMap, tuple[int, int], np.ndarray]] = []
 _FIELDS_SIZE = 4
 
 
-def cost_to_go(grid: GridMap, goal_xy: Any) -> np.ndarray:
+def cost_to_go(grid: GridMap, goal_xy: PointLike) -> np.ndarray:
     """Optimal 8-connected path cost from every cell to the goal's cell.
 
     Parameters

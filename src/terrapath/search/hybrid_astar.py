@@ -30,7 +30,7 @@ path that reaches the goal is ``Status.APPROXIMATE``; ``stats["reached"]`` says 
 analytic shot (ending exactly on the goal pose) or by the tolerance. ``TIMEOUT`` returns the path to
 the expanded state with the smallest heuristic; ``NO_PATH`` means the search space (at this
 resolution and with these primitives) was exhausted. ``res.cost`` is ``path_cost`` (the line
-integral of DESIGN.md section 2) of the returned, possibly smoothed, path; the penalised objective
+integral of docs/conventions.md) of the returned, possibly smoothed, path; the penalised objective
 of the search is ``stats["objective"]``.
 
 Heuristic admissibility
@@ -49,7 +49,6 @@ optimal either way).
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
@@ -60,20 +59,27 @@ from .._core import hybrid_astar as K
 from .._core.curves import wrap_angle
 from .._core.footprint import footprint_collides
 from .._core.heap import heap_grow, heap_new
+from .._core.protocol import new_state
 from ..config import (
-    check_finite,
-    check_int_range,
-    check_optional_positive,
-    check_positive,
-    check_range,
+    heuristic_weight_option,
+    max_expansions_option,
+    max_time_option,
+    option,
+    validate_options,
 )
 from ..errors import GoalBlocked, InvalidParameter, StartBlocked
 from ..maps.grid import GridMap
-from ..motion.primitives import ArcPrimitives, arc_primitives, body_overlaps_lethal
+from ..motion.primitives import (
+    ArcPrimitives,
+    OrientedFootprints,
+    arc_primitives,
+    body_overlaps_lethal,
+)
 from ..motion.vehicle import Vehicle
 from ..path.metrics import path_cost
 from ..path.path import Path
-from ._common import check_point
+from ..types import PointLike
+from ._common import Query, WorkspaceCache, check_point, run_chunked
 from .astar import workspace
 from .heuristics import cost_to_go
 from .hybrid_smoother import footprints_for, smooth_hybrid_path
@@ -84,7 +90,6 @@ __all__ = ["HybridAStarOptions", "plan_hybrid_astar"]
 _MODELS = ("dubins", "reeds-shepp")
 _GOAL_MODES = ("auto", "fixed", "either", "any")
 _H2D = ("lazy", "full", "none")
-_UNLIMITED = 1 << 62
 
 
 @dataclass(frozen=True)
@@ -150,118 +155,44 @@ class HybridAStarOptions:
         Smooth the path (:func:`terrapath.search.hybrid_smoother.smooth_hybrid_path`).
     """
 
-    n_headings: int = 72
-    n_steer: int = 5
-    motion_model: str = "dubins"
-    reverse: bool | None = None
-    chord_cells: float = math.sqrt(2.0)
-    sample_step_cells: float = 0.5
-    non_straight_penalty: float = 1.05
-    steer_change_penalty: float = 1.05
-    reverse_penalty: float = 2.0
-    gear_change_penalty_m: float = 3.0
-    heuristic_weight: float = 1.5
-    obstacle_heuristic: str = "lazy"
-    obstacle_heuristic_scale: float = math.cos(math.pi / 8.0)
-    analytic_expansion: bool = True
-    analytic_expansion_ratio: float = 3.5
-    analytic_max_length_m: float | None = None
-    analytic_cost_ratio: float | None = 2.0
-    goal_tolerance_m: float | None = None
-    goal_heading_tolerance_deg: float = 5.0
-    goal_heading_mode: str = "auto"
-    max_expansions: int | None = None
-    max_time_s: float | None = None
-    smooth: bool = True
+    n_headings: int = option(72, ge=8, le=720)
+    n_steer: int = option(5, ge=3, le=101)
+    motion_model: str = option("dubins", choices=_MODELS, fold_case=True)
+    reverse: bool | None = option(None, kind=bool)
+    chord_cells: float = option(math.sqrt(2.0), ge=math.sqrt(2.0) - 1e-12)
+    sample_step_cells: float = option(0.5, ge=0.01, le=10.0)
+    non_straight_penalty: float = option(1.05, ge=1.0)
+    steer_change_penalty: float = option(1.05, ge=1.0)
+    reverse_penalty: float = option(2.0, ge=1.0)
+    gear_change_penalty_m: float = option(3.0, ge=0.0)
+    heuristic_weight: float = heuristic_weight_option(1.5)
+    obstacle_heuristic: str = option("lazy", choices=_H2D, fold_case=True)
+    obstacle_heuristic_scale: float = option(math.cos(math.pi / 8.0), gt=0, le=1)
+    analytic_expansion: bool = option(True)
+    analytic_expansion_ratio: float = option(3.5, gt=0)
+    analytic_max_length_m: float | None = option(None, gt=0)
+    analytic_cost_ratio: float | None = option(2.0, ge=1.0, optional=True)
+    goal_tolerance_m: float | None = option(None, gt=0)
+    goal_heading_tolerance_deg: float = option(5.0, ge=0.0, le=180.0)
+    goal_heading_mode: str = option("auto", choices=_GOAL_MODES, fold_case=True)
+    max_expansions: int | None = max_expansions_option()
+    max_time_s: float | None = max_time_option()
+    smooth: bool = option(True)
 
     def __post_init__(self) -> None:
-        def setf(name: str, value: Any) -> None:
-            object.__setattr__(self, name, value)
-
-        setf("n_headings", check_int_range("n_headings", self.n_headings, 8, 720))
-        n_steer = check_int_range("n_steer", self.n_steer, 3, 101)
-        if n_steer % 2 == 0:
+        given = validate_options(self)
+        if self.n_steer % 2 == 0:
             raise InvalidParameter(
-                f"n_steer: must be odd (straight included), got {self.n_steer!r}"
+                f"n_steer: must be odd (straight included), got {given['n_steer']!r}"
             )
-        setf("n_steer", n_steer)
-        model = self.motion_model
-        if not isinstance(model, str) or model.lower() not in _MODELS:
-            raise InvalidParameter(
-                f"motion_model: must be one of {', '.join(_MODELS)}, got {model!r}"
-            )
-        model = model.lower()
         if self.reverse is not None:
-            if not isinstance(self.reverse, (bool, np.bool_)):
-                raise InvalidParameter(f"reverse: must be a bool or None, got {self.reverse!r}")
             want = "reeds-shepp" if self.reverse else "dubins"
-            if model != want and self.motion_model != "dubins":
+            if self.motion_model != want and given["motion_model"] != "dubins":
                 raise InvalidParameter(
-                    f"reverse: {self.reverse!r} contradicts motion_model={self.motion_model!r}"
+                    f"reverse: {given['reverse']!r} contradicts "
+                    f"motion_model={given['motion_model']!r}"
                 )
-            model = want
-            setf("reverse", bool(self.reverse))
-        setf("motion_model", model)
-        setf("chord_cells", check_range("chord_cells", self.chord_cells, math.sqrt(2.0) - 1e-12))
-        setf(
-            "sample_step_cells",
-            check_range("sample_step_cells", self.sample_step_cells, 0.01, 10.0),
-        )
-        for name in (
-            "non_straight_penalty",
-            "steer_change_penalty",
-            "reverse_penalty",
-            "heuristic_weight",
-        ):
-            setf(name, check_range(name, getattr(self, name), 1.0))
-        setf(
-            "gear_change_penalty_m",
-            check_range("gear_change_penalty_m", self.gear_change_penalty_m, 0.0),
-        )
-        h2d = self.obstacle_heuristic
-        if not isinstance(h2d, str) or h2d.lower() not in _H2D:
-            raise InvalidParameter(
-                f"obstacle_heuristic: must be one of {', '.join(_H2D)}, got {h2d!r}"
-            )
-        setf("obstacle_heuristic", h2d.lower())
-        scale = check_range("obstacle_heuristic_scale", self.obstacle_heuristic_scale, 0.0, 1.0)
-        if scale <= 0.0:
-            raise InvalidParameter(
-                f"obstacle_heuristic_scale: must be in (0, 1], got {self.obstacle_heuristic_scale!r}"
-            )
-        setf("obstacle_heuristic_scale", scale)
-        for name in ("analytic_expansion", "smooth"):
-            v = getattr(self, name)
-            if not isinstance(v, (bool, np.bool_)):
-                raise InvalidParameter(f"{name}: must be a bool, got {v!r}")
-            setf(name, bool(v))
-        setf(
-            "analytic_expansion_ratio",
-            check_positive("analytic_expansion_ratio", self.analytic_expansion_ratio),
-        )
-        setf(
-            "analytic_max_length_m",
-            check_optional_positive("analytic_max_length_m", self.analytic_max_length_m),
-        )
-        if self.analytic_cost_ratio is not None:
-            setf(
-                "analytic_cost_ratio",
-                check_range("analytic_cost_ratio", self.analytic_cost_ratio, 1.0),
-            )
-        setf("goal_tolerance_m", check_optional_positive("goal_tolerance_m", self.goal_tolerance_m))
-        setf(
-            "goal_heading_tolerance_deg",
-            check_range("goal_heading_tolerance_deg", self.goal_heading_tolerance_deg, 0.0, 180.0),
-        )
-        mode = self.goal_heading_mode
-        if not isinstance(mode, str) or mode.lower() not in _GOAL_MODES:
-            raise InvalidParameter(
-                f"goal_heading_mode: must be one of {', '.join(_GOAL_MODES)}, got {mode!r}"
-            )
-        setf("goal_heading_mode", mode.lower())
-        if self.max_expansions is not None:
-            setf("max_expansions", check_int_range("max_expansions", self.max_expansions, 1))
-        setf("max_time_s", check_optional_positive("max_time_s", self.max_time_s))
+            object.__setattr__(self, "motion_model", want)
 
 
 # ---------------------------------------------------------------------------- cached tables
@@ -281,13 +212,15 @@ def _primitives(
 
 
 class _Backward:
-    """State of the lazy backward A* from one goal cell on one map (padded arrays)."""
+    """State of the lazy backward A* from one goal cell on one map (padded arrays of ``n`` cells).
 
-    __slots__ = ("bg", "bstamp", "bstate", "goal", "grid", "heap", "target")
+    ``target`` is the padded cell its search is ordered towards: the start cell of the query that
+    built it (any target gives the same, exact, values of the cells it closes).
+    """
 
-    def __init__(self, grid: GridMap, goal_flat: int, target_flat: int, n: int) -> None:
-        self.grid = grid
-        self.goal = goal_flat
+    __slots__ = ("bg", "bstamp", "bstate", "heap", "target")
+
+    def __init__(self, n: int, goal_flat: int, target_flat: int = -1) -> None:
         self.target = target_flat
         # untouched pages of np.empty / np.zeros cost no memory: a short search on a big map stays small
         self.bg = np.empty(n, dtype=np.float64)
@@ -297,29 +230,444 @@ class _Backward:
         self.bstamp[goal_flat] = 1
         keys[0], ties[0], items[0] = 0.0, 0.0, goal_flat
         self.heap = (keys, ties, items)
-        self.bstate = np.array([1, K.RUNNING, 0], dtype=np.int64)
+        self.bstate = new_state(1)
 
 
-_BACKWARD: list[_Backward] = []
-_BACKWARD_SIZE = 4
+def _new_backward(grid: GridMap, goal_flat: int) -> _Backward:
+    ws = workspace(grid)
+    return _Backward(ws.H * ws.W, goal_flat)
 
 
-def _backward(grid: GridMap, goal_flat: int, target_flat: int, n: int) -> _Backward:
-    for i, b in enumerate(_BACKWARD):
-        if b.grid is grid and b.goal == goal_flat:
-            if i:
-                _BACKWARD.insert(0, _BACKWARD.pop(i))
-            return b
-    b = _Backward(grid, goal_flat, target_flat, n)
-    _BACKWARD.insert(0, b)
-    del _BACKWARD[_BACKWARD_SIZE:]
-    return b
+#: Lazy backward searches by (map, padded goal cell), most recently used first.
+_BACKWARD = WorkspaceCache(_new_backward, size=4)
+
+
+def _backward(grid: GridMap, goal_flat: int, target_flat: int) -> _Backward:
+    """The cached lazy backward A* of ``(grid, goal_flat)``; a new one aims at ``target_flat``."""
+    bw = _BACKWARD.get(grid, goal_flat)
+    if bw.target < 0:
+        bw.target = target_flat
+    return bw
+
+
+# ---------------------------------------------------------------------------- query set-up
+@dataclass(frozen=True)
+class _Poses:
+    """Start and goal of one query: world points, cells, wrapped headings, goal heading mode."""
+
+    start: tuple[float, float]
+    goal: tuple[float, float]
+    start_cell: tuple[int, int]
+    goal_cell: tuple[int, int]
+    yaw: float
+    goal_yaw: float  # 0.0 when there is no goal heading
+    goal_yaw2: float  # goal_yaw + pi (the other way round, for "either")
+    mode: str  # "fixed", "either" or "any"
+
+
+def _poses(
+    grid: GridMap,
+    start: PointLike,
+    goal: PointLike,
+    heading: float,
+    goal_heading: float | None,
+    mode: str,
+) -> _Poses:
+    """Check the endpoints (finite, on the map) and resolve the goal heading mode."""
+    sxy = check_point(start, "start")
+    gxy = check_point(goal, "goal")
+    scell = grid.world_to_cell(*sxy, what="start")
+    gcell = grid.world_to_cell(*gxy, what="goal")
+    if mode == "auto":
+        mode = "any" if goal_heading is None else "fixed"
+    if mode in ("fixed", "either") and goal_heading is None:
+        raise InvalidParameter(
+            f"goal_heading: goal_heading_mode={mode!r} needs a goal heading, got None"
+        )
+    gyaw = float(wrap_angle(goal_heading)) if goal_heading is not None else 0.0
+    return _Poses(
+        sxy,
+        gxy,
+        scell,
+        gcell,
+        float(wrap_angle(heading)),
+        gyaw,
+        float(wrap_angle(gyaw + math.pi)),
+        mode,
+    )
+
+
+def _tables(
+    grid: GridMap, veh: Vehicle, opts: HybridAStarOptions
+) -> tuple[ArcPrimitives, OrientedFootprints, float]:
+    """The (cached) arc primitives and footprint tables, and the turning radius in cells."""
+    radius_cells = grid.metres_to_cells(veh.min_turn_radius)
+    if 2.0 * radius_cells < opts.chord_cells:
+        raise InvalidParameter(
+            f"chord_cells: {opts.chord_cells:g} cells is longer than the turning circle's diameter "
+            f"({2.0 * radius_cells:.3f} cells at {grid.resolution:g} m); use a finer map"
+        )
+    rs = opts.motion_model == "reeds-shepp"
+    nh = opts.n_headings
+    prims = _primitives(
+        veh, grid.resolution, nh, opts.n_steer, opts.chord_cells, rs, opts.sample_step_cells
+    )
+    return prims, footprints_for(veh, grid.resolution, nh), radius_cells
+
+
+def _body_hits(
+    grid: GridMap, veh: Vehicle, fps: OrientedFootprints, x: float, y: float, yaw: float
+) -> bool:
+    """The exact body test at a world pose (the search's table is slightly conservative, so a pose
+    the table finds free is free, and only the others need the exact test)."""
+    gx, gy = grid.world_to_grid((x, y))
+    if not footprint_collides(
+        grid.lethal, float(gx), float(gy), yaw, fps.n_headings, fps.n_sub, fps.start, fps.dx, fps.dy
+    ):
+        return False
+    return body_overlaps_lethal(grid, veh, (x, y, yaw))
+
+
+def _check_body(grid: GridMap, veh: Vehicle, fps: OrientedFootprints, p: _Poses, nh: int) -> None:
+    """Raise StartBlocked / GoalBlocked when the body cannot stand at the start / any goal pose."""
+    (sx, sy), (gx, gy) = p.start, p.goal
+    if _body_hits(grid, veh, fps, sx, sy, p.yaw):
+        raise StartBlocked(
+            f"start: the vehicle footprint at pose {_pose_text(sx, sy, p.yaw)} collides with a "
+            "lethal cell or leaves the map"
+        )
+    if p.mode == "fixed":
+        goal_free = not _body_hits(grid, veh, fps, gx, gy, p.goal_yaw)
+    elif p.mode == "either":
+        goal_free = not (
+            _body_hits(grid, veh, fps, gx, gy, p.goal_yaw)
+            and _body_hits(grid, veh, fps, gx, gy, p.goal_yaw2)
+        )
+    else:
+        g_c = grid.world_to_grid(p.goal)
+        goal_free = any(
+            not footprint_collides(
+                grid.lethal,
+                float(g_c[0]),
+                float(g_c[1]),
+                2.0 * math.pi * k / nh,
+                fps.n_headings,
+                fps.n_sub,
+                fps.start,
+                fps.dx,
+                fps.dy,
+            )
+            for k in range(nh)
+        )
+    if not goal_free:
+        what = {
+            "fixed": f"pose {_pose_text(gx, gy, p.goal_yaw)}",
+            "either": "both goal headings",
+            "any": "every heading",
+        }[p.mode]
+        raise GoalBlocked(
+            f"goal: the vehicle footprint at ({gx:g}, {gy:g}) m collides with a lethal cell or "
+            f"leaves the map at {what}"
+        )
+
+
+@dataclass(frozen=True)
+class _Rotated:
+    """The primitives rotated by the start heading's offset ``delta`` from its bin ``k0``."""
+
+    k0: int
+    delta: float
+    samples: np.ndarray  # (n_headings, P, S, 3) sample poses (dx, dy, yaw)
+    dx: np.ndarray  # (n_headings, P) end offsets
+    dy: np.ndarray
+
+
+def _rotate(prims: ArcPrimitives, yaw0: float, nh: int) -> _Rotated:
+    """Rotate the primitives so that every node keeps the start's offset (kernel docstring)."""
+    D = 2.0 * math.pi / nh
+    k0 = math.floor(yaw0 / D + 0.5) % nh
+    delta = float(wrap_angle(yaw0 - k0 * D))
+    samp = np.array(prims.samples)
+    c, s = math.cos(delta), math.sin(delta)
+    sx_, sy_ = samp[..., 0].copy(), samp[..., 1].copy()
+    samp[..., 0] = c * sx_ - s * sy_
+    samp[..., 1] = s * sx_ + c * sy_
+    samp[..., 2] = (samp[..., 2] + delta + math.pi) % (2.0 * math.pi) - math.pi
+    pdx = np.ascontiguousarray(samp[:, :, -1, 0])
+    pdy = np.ascontiguousarray(samp[:, :, -1, 1])
+    return _Rotated(k0, delta, samp, pdx, pdy)
+
+
+@dataclass(frozen=True)
+class _GridTerm:
+    """Source of the heuristic's grid cost-to-go term (``mode``: 0 none, 1 lazy, 2 full field)."""
+
+    mode: int
+    backward: _Backward  # the lazy search (a dummy unless mode 1)
+    hcost: np.ndarray
+    bmask: np.ndarray
+    hfield: np.ndarray
+
+
+def _grid_term(grid: GridMap, opts: HybridAStarOptions, p: _Poses, ws: Any) -> _GridTerm:
+    """The lazy backward search (cached per map and goal), the full field, or nothing."""
+    mode = {"none": 0, "lazy": 1, "full": 2}[opts.obstacle_heuristic]
+    if mode == 1:
+        bw = _backward(grid, ws.flat(*p.goal_cell), ws.flat(*p.start_cell))
+        return _GridTerm(mode, bw, ws.hcost, ws.mask, np.zeros(1))
+    if mode == 2:
+        hfield = np.ascontiguousarray(cost_to_go(grid, p.goal)).reshape(-1) / grid.resolution
+    else:
+        hfield = np.zeros(1)
+    return _GridTerm(mode, _Backward(1, 0, 0), np.zeros(1), np.zeros(1, dtype=np.uint8), hfield)
+
+
+def _kernel_params(
+    grid: GridMap,
+    opts: HybridAStarOptions,
+    p: _Poses,
+    prims: ArcPrimitives,
+    rot: _Rotated,
+    radius_cells: float,
+    ws: Any,
+    term: _GridTerm,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The kernel's scalar parameters ``fp`` (float, ``K.P_*``) and ``ip`` (int, ``K.I_*``)."""
+    tol_cells = (
+        0.5 * float(prims.length_cells[0])
+        if opts.goal_tolerance_m is None
+        else grid.metres_to_cells(opts.goal_tolerance_m)
+    )
+    g_c = grid.world_to_grid(p.goal)
+    gcx, gcy = p.goal_cell
+    minc = grid.min_cost
+    fp = np.zeros(K.N_PARAMS)
+    fp[K.P_GX], fp[K.P_GY], fp[K.P_GYAW], fp[K.P_GYAW2] = g_c[0], g_c[1], p.goal_yaw, p.goal_yaw2
+    fp[K.P_TOL] = tol_cells
+    fp[K.P_TOL_YAW] = math.radians(opts.goal_heading_tolerance_deg)
+    fp[K.P_RADIUS] = radius_cells
+    fp[K.P_MINC] = minc
+    fp[K.P_W] = opts.heuristic_weight
+    fp[K.P_NONSTRAIGHT] = opts.non_straight_penalty
+    fp[K.P_STEERCHANGE] = opts.steer_change_penalty
+    fp[K.P_REVERSE] = opts.reverse_penalty
+    fp[K.P_GEAR] = grid.metres_to_cells(opts.gear_change_penalty_m) * minc
+    fp[K.P_RATIO] = opts.analytic_expansion_ratio
+    fp[K.P_MAXLEN] = (
+        0.0
+        if opts.analytic_max_length_m is None
+        else grid.metres_to_cells(opts.analytic_max_length_m)
+    )
+    fp[K.P_COSTRATIO] = 0.0 if opts.analytic_cost_ratio is None else opts.analytic_cost_ratio
+    fp[K.P_H2D_SCALE] = opts.obstacle_heuristic_scale
+    fp[K.P_GOAL_OFF] = math.hypot(g_c[0] - (gcx + 0.5), g_c[1] - (gcy + 0.5))
+    fp[K.P_STEP] = opts.sample_step_cells
+    fp[K.P_DELTA] = rot.delta
+    ip = np.zeros(K.N_IPARAMS, dtype=np.int64)
+    ip[K.I_MODE] = {"fixed": 0, "either": 1, "any": 2}[p.mode]
+    ip[K.I_RS] = int(opts.motion_model == "reeds-shepp")
+    ip[K.I_ANALYTIC] = int(opts.analytic_expansion)
+    ip[K.I_H2D] = term.mode
+    ip[K.I_W] = ws.W
+    ip[K.I_TARGET] = term.backward.target if term.mode == 1 else ws.flat(*p.start_cell)
+    ip[K.I_STRAIGHT] = opts.n_steer // 2
+    return fp, ip
+
+
+# ---------------------------------------------------------------------------- the search
+class _Search:
+    """One query's search: the kernel's inputs, its growing node/hash/heap arrays and its state.
+
+    :meth:`step` is the ``step`` callback of :func:`~terrapath.search._common.run_chunked`: it
+    runs the kernel and grows the arrays whenever the kernel stops with ``GROW``.
+    """
+
+    def __init__(
+        self,
+        grid: GridMap,
+        prims: ArcPrimitives,
+        rot: _Rotated,
+        fps: OrientedFootprints,
+        fp: np.ndarray,
+        ip: np.ndarray,
+        term: _GridTerm,
+        ws: Any,
+        cap: int = 4096,
+    ) -> None:
+        self.grid, self.fp, self.ip, self.term, self.ws = grid, fp, ip, term, ws
+        self.n_primitives = prims.n_primitives
+        self.n_headings = prims.n_headings
+        # the kernel's inputs that do not change during the query, in its argument order
+        self.inputs = (
+            grid.cost, grid.lethal, rot.dx, rot.dy, prims.dbin, prims.steer_index,
+            prims.direction, rot.samples, fps.n_headings, fps.n_sub, fps.start, fps.dx, fps.dy,
+            fp, ip, term.hcost, term.bmask, term.hfield,
+        )  # fmt: skip
+        self.x, self.y, self.g, self.f, self.h = (np.empty(cap) for _ in range(5))
+        self.k = np.empty(cap, dtype=np.int64)
+        self.parent = np.empty(cap, dtype=np.int32)
+        self.prim = np.empty(cap, dtype=np.int32)
+        self.closed = np.zeros(cap, dtype=np.uint8)
+        self.hkeys, self.hvals = K.hash_new(4 * cap)
+        self.heap = heap_new(cap)
+        self.bheap = term.backward.heap
+        self.state = np.zeros(K.N_STATE, dtype=np.int64)
+        self.fstate = np.zeros(K.N_FSTATE)
+
+    def start_heuristic(self, xy: np.ndarray, yaw: float, cell: tuple[int, int]) -> float:
+        """Unweighted ``h`` of the start pose (cell units x cost), as the kernel computes it."""
+        fp, minc = self.fp, self.grid.min_cost
+        h = float(K.curve_heuristic(float(xy[0]), float(xy[1]), yaw, fp, self.ip)) * minc
+        if self.term.mode == 0:
+            return h
+        cx, cy = cell
+        if self.term.mode == 1:
+            bw, ws = self.term.backward, self.ws
+            v, bkeys, bties, bitems = K.backward_value(
+                self.term.hcost, self.term.bmask, ws.W, bw.target, minc, bw.bg, bw.bstamp,
+                *self.bheap, bw.bstate, ws.flat(cx, cy),
+            )  # fmt: skip
+            self.bheap = (bkeys, bties, bitems)
+        else:
+            v = self.term.hfield[cy * self.grid.nx + cx]
+        off = math.hypot(xy[0] - (cx + 0.5), xy[1] - (cy + 0.5))
+        return max(h, fp[K.P_H2D_SCALE] * float(v) - minc * (off + fp[K.P_GOAL_OFF]))
+
+    def seed(self, xy: np.ndarray, k0: int, h0: float) -> None:
+        """Node 0 is the start: open, in the heap and in its bucket."""
+        self.x[0], self.y[0], self.k[0], self.g[0], self.h[0] = xy[0], xy[1], k0, 0.0, h0
+        self.f[0] = self.fp[K.P_W] * h0
+        self.parent[0], self.prim[0], self.closed[0] = -1, -1, 0
+        keys, ties, items = self.heap
+        keys[0], ties[0], items[0] = self.f[0], 0.0, 0
+        st = self.state
+        st[K.S_HEAP], st[K.S_NODES], st[K.S_BEST], st[K.S_HASH] = 1, 1, 0, 1
+        bucket = (int(xy[1]) * self.grid.nx + int(xy[0])) * self.n_headings + k0
+        slot = int(K.hash_slot(self.hkeys, np.int64(bucket)))
+        self.hkeys[slot] = bucket
+        self.hvals[slot] = 0
+
+    def expansions(self) -> int:
+        """Expansions so far."""
+        return int(self.state[K.S_EXP])
+
+    def step(self, todo: int) -> bool:
+        """Run at most ``todo`` expansions; True when the kernel stopped only at that limit."""
+        stop = self.expansions() + todo
+        while True:
+            bw = self.term.backward
+            self.bheap = K.hybrid_search(
+                *self.inputs,
+                self.x, self.y, self.k, self.g, self.f, self.h, self.parent, self.prim,
+                self.closed, self.hkeys, self.hvals, *self.heap,
+                bw.bg, bw.bstamp, *self.bheap, bw.bstate,
+                self.state, self.fstate, stop - self.expansions(),
+            )  # fmt: skip
+            status = int(self.state[K.S_STATUS])
+            if status != K.GROW:
+                return status == K.LIMIT
+            self._grow()
+
+    def _grow(self) -> None:
+        """Double whichever of the node arrays, bucket hash and heap lacks room for a successor set."""
+        P, st = self.n_primitives, self.state
+        if int(st[K.S_NODES]) + P > len(self.x):
+            new = 2 * len(self.x)
+            self.x, self.y, self.g, self.f, self.h = (
+                np.concatenate([a, np.empty(new - len(a))])
+                for a in (self.x, self.y, self.g, self.f, self.h)
+            )
+            self.k = np.concatenate([self.k, np.empty(new - len(self.k), dtype=np.int64)])
+            self.parent = np.concatenate([self.parent, np.empty(new - len(self.parent), np.int32)])
+            self.prim = np.concatenate([self.prim, np.empty(new - len(self.prim), np.int32)])
+            self.closed = np.concatenate([self.closed, np.zeros(new - len(self.closed), np.uint8)])
+        if 2 * (int(st[K.S_HASH]) + P) > len(self.hkeys):
+            self.hkeys, self.hvals = K.hash_rehash(self.hkeys, self.hvals, 2 * len(self.hkeys))
+        if int(st[K.S_HEAP]) + P + 1 > len(self.heap[0]):
+            self.heap = heap_grow(*self.heap, int(st[K.S_HEAP]))
+
+    def finish(self) -> None:
+        """Keep the lazy backward search's (possibly grown) heap for the next query."""
+        self.term.backward.heap = self.bheap
+
+
+# ---------------------------------------------------------------------------- the path
+@dataclass(frozen=True)
+class _Raw:
+    """The unsmoothed path of the search: sampled poses (cells), and what it cost."""
+
+    poses: np.ndarray  # (N, 3) x, y (cells), yaw
+    dirs: np.ndarray  # (N,) +1 / -1
+    n_search: int  # poses of the primitive chain; the analytic shot (if any) follows
+    objective: float  # penalised cost, cells x cost
+    curve_cells: float  # exact arc length of primitives plus shot, cells
+    shot: bool
+
+
+def _extract(
+    search: _Search,
+    prims: ArcPrimitives,
+    rot: _Rotated,
+    p: _Poses,
+    opts: HybridAStarOptions,
+    radius_cells: float,
+) -> _Raw:
+    """The poses to the goal (FOUND) or to the state of least heuristic (TIMEOUT)."""
+    st, nh = search.state, opts.n_headings
+    found = int(st[K.S_STATUS]) == K.FOUND
+    node = int(st[K.S_FOUND]) if found else int(st[K.S_BEST])
+    poses, dirs = K.extract_poses(
+        search.x, search.y, search.k, search.parent, search.prim, rot.samples, prims.direction,
+        node, rot.delta, nh,
+    )  # fmt: skip
+    objective = float(search.g[node])
+    shot = found and int(st[K.S_REACHED]) == K.REACHED_SHOT
+    n_search = len(poses)
+    curve_cells = (n_search - 1) // rot.samples.shape[2] * float(prims.length_cells[0])
+    if shot:
+        g_c = search.grid.world_to_grid(p.goal)
+        sp, sd, shot_len = K.shot_poses(
+            float(search.x[node]),
+            float(search.y[node]),
+            float(wrap_angle(search.k[node] * (2.0 * math.pi / nh) + rot.delta)),
+            float(g_c[0]),
+            float(g_c[1]),
+            float(search.fstate[K.F_SHOT_YAW]),
+            radius_cells,
+            opts.sample_step_cells,
+            opts.motion_model == "reeds-shepp",
+        )
+        if n_search == 1:
+            dirs[0] = sd[0]
+        poses = np.concatenate([poses, sp[1:]])
+        dirs = np.concatenate([dirs, sd[1:]])
+        objective += float(search.fstate[K.F_SHOT_COST])
+        curve_cells += float(shot_len)
+    return _Raw(poses, dirs, n_search, objective, curve_cells, shot)
+
+
+def _world_path(
+    grid: GridMap, raw: _Raw, veh: Vehicle, fps: OrientedFootprints, smooth: bool
+) -> Path:
+    """The path in world metres, its primitive chain smoothed when asked (and long enough).
+
+    The analytic tail is already a shortest bounded-curvature curve and stays as it is (the
+    junction pose and its neighbour do not move).
+    """
+    xy = grid.grid_to_world(raw.poses[:, :2])
+    yaw, n = raw.poses[:, 2], raw.n_search
+    if not (smooth and n >= 5):
+        return Path(xy, yaw, raw.dirs)
+    head = smooth_hybrid_path(grid, Path(xy[:n], yaw[:n], raw.dirs[:n]), veh, footprints=fps)
+    return Path(np.concatenate([head.xy, xy[n:]]), np.concatenate([head.yaw, yaw[n:]]), raw.dirs)
 
 
 # ---------------------------------------------------------------------------- helpers
-def _heading(value: Any, name: str) -> float:
-    v = check_finite(name, value)
-    return float(wrap_angle(v))
+def _vehicle(vehicle: Vehicle | None) -> Vehicle:
+    veh = Vehicle() if vehicle is None else vehicle
+    if not isinstance(veh, Vehicle):
+        raise InvalidParameter(f"vehicle: must be a Vehicle, got {type(veh).__name__}")
+    return veh
 
 
 def _pose_text(x: float, y: float, yaw: float) -> str:
@@ -330,11 +678,22 @@ def _count_cusps(direction: np.ndarray) -> int:
     return int((np.diff(direction.astype(np.int64)) != 0).sum()) if len(direction) > 1 else 0
 
 
+#: Chunk schedule under ``max_time_s``: expansions are dear (and dearer near the goal, where shots
+#: are tried often), so start small, aim at a quarter of the remaining time and at most double.
+_CHUNKS: dict[str, Any] = {
+    "first_chunk": 64,
+    "min_chunk": 16,
+    "max_chunk": 1 << 16,
+    "time_share": 0.25,
+    "max_growth": 2.0,
+}
+
+
 # ---------------------------------------------------------------------------- adapter
 def plan_hybrid_astar(
     grid: GridMap,
-    start: Any,
-    goal: Any,
+    start: PointLike,
+    goal: PointLike,
     options: HybridAStarOptions | None = None,
     *,
     heading: float = 0.0,
@@ -374,394 +733,63 @@ def plan_hybrid_astar(
     OutOfBounds
         Start or goal off the map.
     InvalidParameter
-        Bad options, vehicle or headings (e.g. ``goal_heading_mode="fixed"`` without a heading).
+        Bad options or vehicle, ``goal_heading_mode="fixed"`` (or ``"either"``) without a goal
+        heading, or a map too coarse for the turning radius.
     """
-    t0 = time.perf_counter()
-    opts = options if options is not None else HybridAStarOptions()
-    if not isinstance(opts, HybridAStarOptions):
-        raise InvalidParameter(f"options: must be a HybridAStarOptions, got {type(opts).__name__}")
-    if not isinstance(grid, GridMap):
-        raise InvalidParameter(f"grid: must be a GridMap, got {type(grid).__name__}")
-    veh = Vehicle() if vehicle is None else vehicle
-    if not isinstance(veh, Vehicle):
-        raise InvalidParameter(f"vehicle: must be a Vehicle, got {type(veh).__name__}")
-    sxy = check_point(start, "start")
-    gxy = check_point(goal, "goal")
-    grid.world_to_cell(*sxy, what="start")
-    gcell = grid.world_to_cell(*gxy, what="goal")
-    yaw0 = _heading(heading, "heading")
-    mode = opts.goal_heading_mode
-    if mode == "auto":
-        mode = "any" if goal_heading is None else "fixed"
-    if mode in ("fixed", "either") and goal_heading is None:
-        raise InvalidParameter(
-            f"goal_heading: goal_heading_mode={mode!r} needs a goal heading, got None"
-        )
-    gyaw = _heading(goal_heading, "goal_heading") if goal_heading is not None else 0.0
-    gyaw2 = float(wrap_angle(gyaw + math.pi))
-    rs = opts.motion_model == "reeds-shepp"
-    nh = opts.n_headings
-    res_m = grid.resolution
-
-    radius_cells = grid.metres_to_cells(veh.min_turn_radius)
-    if 2.0 * radius_cells < opts.chord_cells:
-        raise InvalidParameter(
-            f"chord_cells: {opts.chord_cells:g} cells is longer than the turning circle's diameter "
-            f"({2.0 * radius_cells:.3f} cells at {res_m:g} m); use a finer map"
-        )
-    prims = _primitives(veh, res_m, nh, opts.n_steer, opts.chord_cells, rs, opts.sample_step_cells)
-    fps = footprints_for(veh, res_m, nh)
-
-    # start and goal: the exact body test (the search's own table is slightly conservative, so a
-    # pose the table finds free is free, and only the others need the exact test)
-    def body_hits(x: float, y: float, yaw: float) -> bool:
-        gx_, gy_ = grid.world_to_grid((x, y))
-        if not footprint_collides(
-            grid.lethal,
-            float(gx_),
-            float(gy_),
-            yaw,
-            fps.n_headings,
-            fps.n_sub,
-            fps.start,
-            fps.dx,
-            fps.dy,
-        ):
-            return False
-        return body_overlaps_lethal(grid, veh, (x, y, yaw))
-
-    if body_hits(sxy[0], sxy[1], yaw0):
-        raise StartBlocked(
-            f"start: the vehicle footprint at pose {_pose_text(sxy[0], sxy[1], yaw0)} collides with a "
-            "lethal cell or leaves the map"
-        )
-    if mode == "fixed":
-        goal_free = not body_hits(gxy[0], gxy[1], gyaw)
-    elif mode == "either":
-        goal_free = not (body_hits(gxy[0], gxy[1], gyaw) and body_hits(gxy[0], gxy[1], gyaw2))
-    else:
-        g_c = grid.world_to_grid(gxy)
-        goal_free = any(
-            not footprint_collides(
-                grid.lethal,
-                float(g_c[0]),
-                float(g_c[1]),
-                2.0 * math.pi * k / nh,
-                fps.n_headings,
-                fps.n_sub,
-                fps.start,
-                fps.dx,
-                fps.dy,
-            )
-            for k in range(nh)
-        )
-    if not goal_free:
-        what = {
-            "fixed": f"pose {_pose_text(gxy[0], gxy[1], gyaw)}",
-            "either": "both goal headings",
-            "any": "every heading",
-        }[mode]
-        raise GoalBlocked(
-            f"goal: the vehicle footprint at ({gxy[0]:g}, {gxy[1]:g}) m collides with a lethal cell or "
-            f"leaves the map at {what}"
-        )
-
-    # primitives rotated by the start heading's offset from its bin centre (kernel docstring)
-    D = 2.0 * math.pi / nh
-    k0 = math.floor(yaw0 / D + 0.5) % nh
-    delta = float(wrap_angle(yaw0 - k0 * D))
-    samp = np.array(prims.samples)
-    c, s = math.cos(delta), math.sin(delta)
-    sx_, sy_ = samp[..., 0].copy(), samp[..., 1].copy()
-    samp[..., 0] = c * sx_ - s * sy_
-    samp[..., 1] = s * sx_ + c * sy_
-    samp[..., 2] = (samp[..., 2] + delta + math.pi) % (2.0 * math.pi) - math.pi
-    pdx = np.ascontiguousarray(samp[:, :, -1, 0])
-    pdy = np.ascontiguousarray(samp[:, :, -1, 1])
-    P = prims.n_primitives
-    length_cells = float(prims.length_cells[0])
-
-    s_c = grid.world_to_grid(sxy)
-    g_c = grid.world_to_grid(gxy)
-    minc = grid.min_cost
-    tol_cells = (
-        0.5 * length_cells
-        if opts.goal_tolerance_m is None
-        else grid.metres_to_cells(opts.goal_tolerance_m)
-    )
-    fp = np.zeros(K.N_PARAMS)
-    fp[K.P_GX], fp[K.P_GY], fp[K.P_GYAW], fp[K.P_GYAW2] = g_c[0], g_c[1], gyaw, gyaw2
-    fp[K.P_TOL] = tol_cells
-    fp[K.P_TOL_YAW] = math.radians(opts.goal_heading_tolerance_deg)
-    fp[K.P_RADIUS] = radius_cells
-    fp[K.P_MINC] = minc
-    fp[K.P_W] = opts.heuristic_weight
-    fp[K.P_NONSTRAIGHT] = opts.non_straight_penalty
-    fp[K.P_STEERCHANGE] = opts.steer_change_penalty
-    fp[K.P_REVERSE] = opts.reverse_penalty
-    fp[K.P_GEAR] = grid.metres_to_cells(opts.gear_change_penalty_m) * minc
-    fp[K.P_RATIO] = opts.analytic_expansion_ratio
-    fp[K.P_MAXLEN] = (
-        0.0
-        if opts.analytic_max_length_m is None
-        else grid.metres_to_cells(opts.analytic_max_length_m)
-    )
-    fp[K.P_COSTRATIO] = 0.0 if opts.analytic_cost_ratio is None else opts.analytic_cost_ratio
-    fp[K.P_H2D_SCALE] = opts.obstacle_heuristic_scale
-    fp[K.P_GOAL_OFF] = math.hypot(g_c[0] - (gcell[0] + 0.5), g_c[1] - (gcell[1] + 0.5))
-    fp[K.P_STEP] = opts.sample_step_cells
-    fp[K.P_DELTA] = delta
-
+    q = Query.begin("hybrid-astar", grid, options, HybridAStarOptions)
+    opts = q.options
+    veh = _vehicle(vehicle)
+    # 1. endpoints, tables, and the body at the start and goal poses
+    p = _poses(grid, start, goal, heading, goal_heading, opts.goal_heading_mode)
+    prims, fps, radius_cells = _tables(grid, veh, opts)
+    _check_body(grid, veh, fps, p, opts.n_headings)
+    # 2. the kernel's parameters and the source of the heuristic's grid term
+    rot = _rotate(prims, p.yaw, opts.n_headings)
     ws = workspace(grid)
-    scell = grid.world_to_cell(*sxy, what="start")
-    h2d_mode = {"none": 0, "lazy": 1, "full": 2}[opts.obstacle_heuristic]
-    ip = np.zeros(K.N_IPARAMS, dtype=np.int64)
-    ip[K.I_MODE] = {"fixed": 0, "either": 1, "any": 2}[mode]
-    ip[K.I_RS] = int(rs)
-    ip[K.I_ANALYTIC] = int(opts.analytic_expansion)
-    ip[K.I_H2D] = h2d_mode
-    ip[K.I_W] = ws.W
-    ip[K.I_TARGET] = ws.flat(*scell)
-    ip[K.I_STRAIGHT] = opts.n_steer // 2
-
-    if h2d_mode == 1:
-        bw = _backward(grid, ws.flat(*gcell), ws.flat(*scell), ws.H * ws.W)
-        hfield = np.zeros(1)
-        hcost, bmask = ws.hcost, ws.mask
-    else:
-        bw = _Backward(grid, 0, 0, 1)
-        hcost, bmask = np.zeros(1), np.zeros(1, dtype=np.uint8)
-        if h2d_mode == 2:
-            hfield = np.ascontiguousarray(cost_to_go(grid, gxy)).reshape(-1) / res_m
-        else:
-            hfield = np.zeros(1)
-    ip[K.I_TARGET] = bw.target if h2d_mode == 1 else ip[K.I_TARGET]
-
-    # nodes, buckets, open list
-    cap = 4096
-    nxs, nys, ngs, nfs, nhs = (np.empty(cap) for _ in range(5))
-    nks = np.empty(cap, dtype=np.int64)
-    npar = np.empty(cap, dtype=np.int32)
-    nprim = np.empty(cap, dtype=np.int32)
-    nclosed = np.zeros(cap, dtype=np.uint8)
-    hkeys, hvals = K.hash_new(4 * cap)
-    keys, ties, items = heap_new(cap)
-    bkeys, bties, bitems = bw.heap
-
-    # the start node
-    cost2 = grid.cost
-    h0 = float(K._h_curve(float(s_c[0]), float(s_c[1]), yaw0, fp, ip)) * minc
-    if h2d_mode:
-        sc0, sc1 = scell
-        if h2d_mode == 1:
-            v, bkeys, bties, bitems = K.backward_value(
-                hcost,
-                bmask,
-                ws.W,
-                bw.target,
-                minc,
-                bw.bg,
-                bw.bstamp,
-                bkeys,
-                bties,
-                bitems,
-                bw.bstate,
-                ws.flat(sc0, sc1),
-            )
-        else:
-            v = hfield[sc1 * grid.nx + sc0]
-        off = math.hypot(s_c[0] - (sc0 + 0.5), s_c[1] - (sc1 + 0.5))
-        h0 = max(h0, opts.obstacle_heuristic_scale * float(v) - minc * (off + fp[K.P_GOAL_OFF]))
-    nxs[0], nys[0], nks[0], ngs[0], nhs[0] = s_c[0], s_c[1], k0, 0.0, h0
-    nfs[0] = opts.heuristic_weight * h0
-    npar[0], nprim[0], nclosed[0] = -1, -1, 0
-    state = np.zeros(K.N_STATE, dtype=np.int64)
-    fstate = np.zeros(K.N_FSTATE)
-    stats: dict[str, Any] = {
-        "motion_model": opts.motion_model,
-        "goal_heading_mode": mode,
-        "primitive_length_m": float(grid.cells_to_metres(length_cells)),
-        "heuristic_weight": opts.heuristic_weight,
-        "obstacle_heuristic": opts.obstacle_heuristic,
-    }
-    if math.isinf(h0):
-        bw.heap = (bkeys, bties, bitems)
-        stats.update(expansions=0, analytic_shot_used=False, n_cusps=0, objective=math.inf)
-        return PlanResult(
-            Status.NO_PATH,
-            None,
-            math.inf,
-            math.inf,
-            0,
-            time.perf_counter() - t0,
-            "hybrid-astar",
-            stats,
-        )
-    keys[0], ties[0], items[0] = nfs[0], 0.0, 0
-    state[K.S_HEAP], state[K.S_NODES], state[K.S_BEST], state[K.S_HASH] = 1, 1, 0, 1
-    slot = int(K._slot(hkeys, np.int64((int(s_c[1]) * grid.nx + int(s_c[0])) * nh + k0)))
-    hkeys[slot] = (int(s_c[1]) * grid.nx + int(s_c[0])) * nh + k0
-    hvals[slot] = 0
-
-    max_exp = opts.max_expansions if opts.max_expansions is not None else _UNLIMITED
-    deadline = None if opts.max_time_s is None else t0 + opts.max_time_s
-    chunk = 64
-    limit_hit = None
-    while True:
-        todo = max_exp - int(state[K.S_EXP])
-        if deadline is not None:
-            todo = min(todo, chunk)
-        tk = time.perf_counter()
-        exp_before = int(state[K.S_EXP])
-        bkeys, bties, bitems = K.hybrid_search(
-            cost2,
-            grid.lethal,
-            pdx,
-            pdy,
-            prims.dbin,
-            prims.steer_index,
-            prims.direction,
-            samp,
-            fps.n_headings,
-            fps.n_sub,
-            fps.start,
-            fps.dx,
-            fps.dy,
-            fp,
-            ip,
-            hcost,
-            bmask,
-            hfield,
-            nxs,
-            nys,
-            nks,
-            ngs,
-            nfs,
-            nhs,
-            npar,
-            nprim,
-            nclosed,
-            hkeys,
-            hvals,
-            keys,
-            ties,
-            items,
-            bw.bg,
-            bw.bstamp,
-            bkeys,
-            bties,
-            bitems,
-            bw.bstate,
-            state,
-            fstate,
-            todo,
-        )
-        st = int(state[K.S_STATUS])
-        if st == K.GROW:
-            n_nodes = int(state[K.S_NODES])
-            if n_nodes + P > len(nxs):
-                new = 2 * len(nxs)
-                nxs, nys, ngs, nfs, nhs = (
-                    np.concatenate([a, np.empty(new - len(a))]) for a in (nxs, nys, ngs, nfs, nhs)
-                )
-                nks = np.concatenate([nks, np.empty(new - len(nks), dtype=np.int64)])
-                npar = np.concatenate([npar, np.empty(new - len(npar), dtype=np.int32)])
-                nprim = np.concatenate([nprim, np.empty(new - len(nprim), dtype=np.int32)])
-                nclosed = np.concatenate([nclosed, np.zeros(new - len(nclosed), dtype=np.uint8)])
-            if 2 * (int(state[K.S_HASH]) + P) > len(hkeys):
-                hkeys, hvals = K.hash_rehash(hkeys, hvals, 2 * len(hkeys))
-            if int(state[K.S_HEAP]) + P + 1 > len(keys):
-                keys, ties, items = heap_grow(keys, ties, items, int(state[K.S_HEAP]))
-            continue
-        if st != K.LIMIT:
-            break
-        if state[K.S_EXP] >= max_exp:
-            limit_hit = "max_expansions"
-            break
-        now = time.perf_counter()
-        if deadline is not None and now >= deadline:
-            limit_hit = "max_time_s"
-            break
-        if deadline is not None:
-            # aim the next chunk at a quarter of the remaining time at the measured rate, growing
-            # at most twofold (expansions get dearer near the goal, where shots are tried often)
-            done = max(int(state[K.S_EXP]) - exp_before, 1)
-            rate = done / max(now - tk, 1e-6)
-            chunk = int(min(max(rate * (deadline - now) * 0.25, 16), 2 * chunk, 1 << 16))
-    bw.heap = (bkeys, bties, bitems)
-    expansions = int(state[K.S_EXP])
-    stats["expansions"] = expansions
-    stats["shots_tried"] = int(state[K.S_SHOTS])
-    stats["heuristic_expansions"] = int(bw.bstate[K.B_EXP]) if h2d_mode == 1 else 0
-    if st == K.EXHAUSTED:
-        stats.update(analytic_shot_used=False, n_cusps=0, objective=math.inf)
-        return PlanResult(
-            Status.NO_PATH,
-            None,
-            math.inf,
-            math.inf,
-            expansions,
-            time.perf_counter() - t0,
-            "hybrid-astar",
-            stats,
-        )
-    found = st == K.FOUND
-    node = int(state[K.S_FOUND]) if found else int(state[K.S_BEST])
-    poses, dirs = K.extract_poses(
-        nxs, nys, nks, npar, nprim, samp, prims.direction, node, delta, nh
+    term = _grid_term(grid, opts, p, ws)
+    fp, ip = _kernel_params(grid, opts, p, prims, rot, radius_cells, ws, term)
+    # 3. seed the start node (an infinite heuristic proves the goal unreachable)
+    search = _Search(grid, prims, rot, fps, fp, ip, term, ws)
+    s_c = grid.world_to_grid(p.start)
+    h0 = search.start_heuristic(s_c, p.yaw, p.start_cell)
+    q.stats.update(
+        motion_model=opts.motion_model,
+        goal_heading_mode=p.mode,
+        primitive_length_m=float(grid.cells_to_metres(float(prims.length_cells[0]))),
+        heuristic_weight=opts.heuristic_weight,
+        obstacle_heuristic=opts.obstacle_heuristic,
     )
-    objective = float(ngs[node])
-    shot = found and int(state[K.S_REACHED]) == K.REACHED_SHOT
-    n_search = len(poses)
-    curve_cells = (n_search - 1) // samp.shape[2] * length_cells
-    if shot:
-        sp, sd, shot_len = K.shot_poses(
-            float(nxs[node]),
-            float(nys[node]),
-            float(wrap_angle(nks[node] * D + delta)),
-            float(g_c[0]),
-            float(g_c[1]),
-            float(fstate[K.F_SHOT_YAW]),
-            radius_cells,
-            opts.sample_step_cells,
-            rs,
-        )
-        if n_search == 1:
-            dirs[0] = sd[0]
-        poses = np.concatenate([poses, sp[1:]])
-        dirs = np.concatenate([dirs, sd[1:]])
-        objective += float(fstate[K.F_SHOT_COST])
-        curve_cells += float(shot_len)
-    xy = grid.grid_to_world(poses[:, :2])
-    path = Path(xy, poses[:, 2], dirs)
-    if opts.smooth and n_search >= 5:
-        # the primitive chain is smoothed; the analytic tail is already a shortest bounded-curvature
-        # curve and stays as it is (the junction pose and its neighbour do not move)
-        head = smooth_hybrid_path(
-            grid, Path(xy[:n_search], poses[:n_search, 2], dirs[:n_search]), veh, footprints=fps
-        )
-        path = Path(
-            np.concatenate([head.xy, xy[n_search:]]),
-            np.concatenate([head.yaw, poses[n_search:, 2]]),
-            dirs,
-        )
-    stats["analytic_shot_used"] = bool(shot)
-    stats["n_cusps"] = _count_cusps(path.direction)
-    stats["objective"] = float(grid.cells_to_metres(objective))
-    stats["curve_length_m"] = float(grid.cells_to_metres(curve_cells))
-    if found:
-        status = Status.APPROXIMATE
-        stats["reached"] = "analytic" if shot else "tolerance"
-    else:
-        status = Status.TIMEOUT
-        stats["limit"] = limit_hit
-    return PlanResult(
-        status,
+    if math.isinf(h0):
+        search.finish()
+        q.stats["expansions"] = 0
+        return q.no_path(0, analytic_shot_used=False, n_cusps=0, objective=math.inf)
+    search.seed(s_c, rot.k0, h0)
+    # 4. search in chunks (so that max_time_s is honoured)
+    limit = run_chunked(
+        search.step, search.expansions, opts.max_expansions, opts.max_time_s, q.t0, **_CHUNKS
+    )
+    search.finish()
+    expansions = search.expansions()
+    q.stats.update(
+        expansions=expansions,
+        shots_tried=int(search.state[K.S_SHOTS]),
+        heuristic_expansions=int(term.backward.bstate[K.B_EXP]) if term.mode == 1 else 0,
+    )
+    if int(search.state[K.S_STATUS]) == K.EXHAUSTED:
+        return q.no_path(expansions, analytic_shot_used=False, n_cusps=0, objective=math.inf)
+    # 5. the path: extracted, smoothed, and its result
+    raw = _extract(search, prims, rot, p, opts, radius_cells)
+    path = _world_path(grid, raw, veh, fps, opts.smooth)
+    found = int(search.state[K.S_STATUS]) == K.FOUND
+    ending = {"reached": "analytic" if raw.shot else "tolerance"} if found else {"limit": limit}
+    return q.found(
+        Status.APPROXIMATE if found else Status.TIMEOUT,
         path,
         path_cost(grid, path),
-        path.length,
         expansions,
-        time.perf_counter() - t0,
-        "hybrid-astar",
-        stats,
+        analytic_shot_used=bool(raw.shot),
+        n_cusps=_count_cusps(path.direction),
+        objective=float(grid.cells_to_metres(raw.objective)),
+        curve_length_m=float(grid.cells_to_metres(raw.curve_cells)),
+        **ending,
     )

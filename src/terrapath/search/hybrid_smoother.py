@@ -32,7 +32,7 @@ from functools import lru_cache
 import numpy as np
 
 from .._core.hybrid_astar import smooth_segment
-from ..config import check_int_range, check_positive, check_range
+from ..config import option, validate_options
 from ..errors import InvalidParameter
 from ..maps.grid import GridMap
 from ..motion.primitives import OrientedFootprints, oriented_footprints
@@ -66,28 +66,14 @@ class HybridSmootherOptions:
         Stop once a round moves the points by less than this in total, metres (> 0).
     """
 
-    w_smooth: float = 0.3
-    w_data: float = 0.2
-    rounds: int = 5
-    iterations_per_round: int = 10
-    tolerance_m: float = 1e-4
+    w_smooth: float = option(0.3, gt=0, le=0.5)
+    w_data: float = option(0.2, ge=0, lt=1)
+    rounds: int = option(5, ge=1)
+    iterations_per_round: int = option(10, ge=1)
+    tolerance_m: float = option(1e-4, gt=0)
 
     def __post_init__(self) -> None:
-        ws = check_range("w_smooth", self.w_smooth, 0.0, 0.5)
-        if ws <= 0.0:
-            raise InvalidParameter(f"w_smooth: must be in (0, 0.5], got {self.w_smooth!r}")
-        wd = check_range("w_data", self.w_data, 0.0, 1.0)
-        if wd >= 1.0:
-            raise InvalidParameter(f"w_data: must be in [0, 1), got {self.w_data!r}")
-        object.__setattr__(self, "w_smooth", ws)
-        object.__setattr__(self, "w_data", wd)
-        object.__setattr__(self, "rounds", check_int_range("rounds", self.rounds, 1))
-        object.__setattr__(
-            self,
-            "iterations_per_round",
-            check_int_range("iterations_per_round", self.iterations_per_round, 1),
-        )
-        object.__setattr__(self, "tolerance_m", check_positive("tolerance_m", self.tolerance_m))
+        validate_options(self)
 
 
 @lru_cache(maxsize=16)

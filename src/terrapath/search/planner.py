@@ -8,11 +8,12 @@ the map, built its options and made the headings finite floats.
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..config import options_from
 from ..errors import InvalidParameter
 from ..maps.grid import GridMap
+from ..types import PointLike
 from .registry import (
     BODY_CHECKING_METHODS,
     CAR_LIKE_METHODS,
@@ -21,6 +22,10 @@ from .registry import (
     get_method,
 )
 from .result import PlanResult
+
+if TYPE_CHECKING:
+    from ..motion.vehicle import Vehicle
+    from ..scenarios.loader import Scenario
 
 __all__ = [
     "BODY_CHECKING_METHODS",
@@ -40,13 +45,13 @@ def method_options(method: str) -> type:
 
 def plan(
     grid: GridMap,
-    start: Any,
-    goal: Any,
+    start: PointLike,
+    goal: PointLike,
     method: str = "astar",
     *,
     heading: float = 0.0,
     goal_heading: float | None = None,
-    vehicle: Any = None,
+    vehicle: Vehicle | None = None,
     options: Any = None,
     **kwargs: Any,
 ) -> PlanResult:
@@ -111,13 +116,13 @@ def plan(
     return fn(grid, start, goal, opts, heading=h, goal_heading=gh, vehicle=vehicle)
 
 
-def plan_scenario(scenario: Any, method: str | None = None, **options: Any) -> PlanResult:
+def plan_scenario(scenario: Scenario, method: str | None = None, **options: Any) -> PlanResult:
     """Plan a :class:`~terrapath.Scenario` with its own start, goal, headings and vehicle.
 
     ``method`` defaults to the scenario's ``planner.method``; the scenario's planner options apply
     when the method is the scenario's own, and keyword ``options`` override them. Methods that do
     not check the body (all but hybrid-astar) plan on the map inflated by the vehicle's inscribed
-    radius (DESIGN.md section 2);
+    radius (docs/conventions.md, Inflation);
     the reported cost is the same line integral on the original map, since inflation only marks
     cells lethal.
     """

@@ -4,7 +4,7 @@ Post-smoothing of grid paths ("A* PS") is the baseline of Nash, Daniel, Koenig a
 "Theta*: Any-Angle Path Planning on Grids" (JAIR 2010), and the report's second method. The
 report's version took every shortcut with line of sight; on terrain-cost maps that drives
 straight through dear cells and, with a coarse sight test, clips inflated obstacles. Here a
-shortcut is taken only if it is not blocked (the exact segment test of DESIGN.md section 2) *and*
+shortcut is taken only if it is not blocked (the exact segment test of docs/conventions.md) *and*
 its exact line integral is not above the cost of the sub-path it replaces, so smoothing never
 raises the path's cost.
 
@@ -37,22 +37,31 @@ or TIMEOUT with the smoothed path to the cell A* reached nearest the goal.
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .._core.theta_star import refine_corners, smooth_polyline
-from ..config import check_int_range, check_search_limits
-from ..errors import InvalidParameter
+from ..config import (
+    heuristic_weight_option,
+    max_expansions_option,
+    max_time_option,
+    option,
+    option_like,
+    validate_options,
+)
 from ..maps.grid import GridMap
 from ..path.metrics import path_cost
 from ..path.path import Path
-from ._common import check_point
+from ..types import PointLike
+from ._common import Query, check_point
 from .astar import AStarOptions, plan_astar
 from .result import PlanResult, Status
 from .theta_star import endpoint_in_cells
+
+if TYPE_CHECKING:
+    from ..motion.vehicle import Vehicle
 
 __all__ = ["AStarSmoothOptions", "plan_astar_smooth"]
 
@@ -84,21 +93,14 @@ class AStarSmoothOptions:
         price of more segment walks.
     """
 
-    heuristic_weight: float = 1.0
-    max_expansions: int | None = None
-    max_time_s: float | None = None
-    jump_points: str = "auto"
-    smoothing_lookahead: int = 8
+    heuristic_weight: float = heuristic_weight_option()
+    max_expansions: int | None = max_expansions_option()
+    max_time_s: float | None = max_time_option()
+    jump_points: str = option_like(AStarOptions, "jump_points")
+    smoothing_lookahead: int = option(8, ge=1)
 
     def __post_init__(self) -> None:
-        check_search_limits(self)
-        object.__setattr__(
-            self,
-            "smoothing_lookahead",
-            check_int_range("smoothing_lookahead", self.smoothing_lookahead, 1),
-        )
-        # Validated (and normalised) by AStarOptions itself.
-        object.__setattr__(self, "jump_points", self.astar_options().jump_points)
+        validate_options(self)
 
     def astar_options(self) -> AStarOptions:
         """The options of the A* stage."""
@@ -139,13 +141,13 @@ def smooth_path_cells(grid: GridMap, cells: np.ndarray, lookahead: int = 8) -> n
 
 def plan_astar_smooth(
     grid: GridMap,
-    start: Any,
-    goal: Any,
+    start: PointLike,
+    goal: PointLike,
     options: AStarSmoothOptions | None = None,
     *,
     heading: float = 0.0,
     goal_heading: float | None = None,
-    vehicle: Any = None,
+    vehicle: Vehicle | None = None,
 ) -> PlanResult:
     """Plan with A* and smooth the path by cost-aware line-of-sight shortcuts.
 
@@ -174,10 +176,8 @@ def plan_astar_smooth(
     ------
     OutOfBounds, StartBlocked, GoalBlocked, InvalidParameter
     """
-    t0 = time.perf_counter()
-    opts = options if options is not None else AStarSmoothOptions()
-    if not isinstance(opts, AStarSmoothOptions):
-        raise InvalidParameter(f"options: must be an AStarSmoothOptions, got {type(opts).__name__}")
+    q = Query.begin(_METHOD, grid, options, AStarSmoothOptions)
+    opts = q.options
     s_xy = check_point(start, "start")
     g_xy = check_point(goal, "goal")
     sx, sy, six, siy = endpoint_in_cells(grid, s_xy, "start")
@@ -189,19 +189,11 @@ def plan_astar_smooth(
         opts.astar_options(),
         heading=heading,
     )
-    stats: dict[str, Any] = dict(res.stats)
+    stats = q.stats
+    stats.update(res.stats)
     stats["astar_cost"] = res.cost
-    if res.path is None:
-        return PlanResult(
-            res.status,
-            None,
-            math.inf,
-            math.inf,
-            res.expansions,
-            time.perf_counter() - t0,
-            _METHOD,
-            stats,
-        )
+    if res.path is None:  # NO_PATH (an A* TIMEOUT keeps the path to its best cell)
+        return q.no_path(res.expansions)
     centres = grid.world_to_grid(res.path.xy)
     parts = [np.array([[sx, sy]]), centres]
     if res.status is not Status.TIMEOUT:
@@ -228,6 +220,4 @@ def plan_astar_smooth(
         if res.status is not Status.EXACT or opts.heuristic_weight == 1.0
         else Status.APPROXIMATE
     )
-    return PlanResult(
-        status, path, cost, path.length, res.expansions, time.perf_counter() - t0, _METHOD, stats
-    )
+    return q.found(status, path, cost, res.expansions)

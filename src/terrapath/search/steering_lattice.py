@@ -11,7 +11,7 @@ heading; a turn penalty (its "steering weight") is added to the cost. It reached
   goal is reached only by a step landing within ``goal_tolerance_cells`` of it (and, when a goal
   heading is given, heading within ``goal_heading_tolerance_deg`` of it); there is no jump, and
   when no such path exists the status is ``NO_PATH``;
-* costs are the exact line integral of cell cost along each step (DESIGN.md section 2), so
+* costs are the exact line integral of cell cost along each step (docs/conventions.md, Cost), so
   ``res.cost`` is ``path_cost(grid, res.path)``; the turn penalties are part of the search's
   objective (``res.stats["objective"]``) only;
 * the closed set is over ``(cell, heading bin)`` buckets with the best continuous state kept per
@@ -36,7 +36,7 @@ step cost, so the sum is admissible and consistent:
 * **Line integral.** A function ``phi`` that is continuous and, on every triangle of a mesh
   inside each free cell, linear with gradient norm at most that cell's cost per unit length
   falls along any segment by at most the segment's line integral (along a cell edge the
-  tangential derivative is shared, so the cheaper cell bounds it, as DESIGN.md section 2
+  tangential derivative is shared, so the cheaper cell bounds it, as docs/conventions.md, Cost
   counts it); with ``phi <= 0`` on the goal disc it is a consistent lower bound of the cost to
   the goal. Two such potentials are computed per (map, goal) with one Dijkstra search each and
   cached (:func:`terrapath._core.steering_lattice.lattice_heuristic_fields`): **A**, corners
@@ -71,15 +71,26 @@ import functools
 import math
 import time
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .._core.heap import heap_new
-from .._core.steering_lattice import (
+from .._core.protocol import (
     EXHAUSTED,
     FOUND,
+    FS_GOAL_G,
     LIMIT,
+    N_FSTATE_LATTICE,
+    N_STATE_LATTICE,
+    ST_EXPANSIONS,
+    ST_GOAL_DIR,
+    ST_GOAL_PARENT,
+    ST_NODE,
+    ST_STATUS,
+    new_state,
+)
+from .._core.steering_lattice import (
     extract_lattice_path,
     lattice_heuristic_at,
     lattice_heuristic_fields,
@@ -87,18 +98,31 @@ from .._core.steering_lattice import (
     turn_bound,
 )
 from ..config import (
-    check_finite,
     check_int_range,
     check_positive,
-    check_range,
-    check_search_limits,
+    heuristic_weight_option,
+    max_expansions_option,
+    max_time_option,
+    option,
+    validate_options,
 )
 from ..errors import InvalidMap, InvalidParameter
 from ..maps.grid import GridMap
 from ..path.metrics import path_cost
 from ..path.path import Path
-from ._common import StampedWorkspace, WorkspaceCache, check_point, run_chunked, snap_endpoints
+from ..types import PointLike, PointsLike
+from ._common import (
+    Query,
+    StampedWorkspace,
+    WorkspaceCache,
+    check_point,
+    run_chunked,
+    snap_endpoints,
+)
 from .result import PlanResult, Status
+
+if TYPE_CHECKING:
+    from ..motion.vehicle import Vehicle
 
 __all__ = [
     "SteeringLatticeOptions",
@@ -196,52 +220,19 @@ class SteeringLatticeOptions:
         The same for wall time in seconds (> 0), checked between chunks of expansions.
     """
 
-    delta: int = 6
-    max_heading_change_deg: float | None = 22.5
-    turn_penalty_per_rad: float = 180.0 / (15.0 * math.pi)
-    heuristic_weight: float = 1.4
-    n_heading_bins: int | None = None
-    goal_tolerance_cells: float = 0.5
-    goal_heading_tolerance_deg: float = 10.0
-    max_expansions: int | None = None
-    max_time_s: float | None = None
-    heuristic: str = "cost-to-go"
+    delta: int = option(6, ge=1, le=64)
+    max_heading_change_deg: float | None = option(22.5, gt=0, le=180, optional=True)
+    turn_penalty_per_rad: float = option(180.0 / (15.0 * math.pi), ge=0.0)
+    heuristic_weight: float = heuristic_weight_option(1.4)
+    n_heading_bins: int | None = option(None, kind=int, ge=1, le=4096)
+    goal_tolerance_cells: float = option(0.5, gt=0)
+    goal_heading_tolerance_deg: float = option(10.0, ge=0.0, le=180.0)
+    max_expansions: int | None = max_expansions_option()
+    max_time_s: float | None = max_time_option()
+    heuristic: str = option("cost-to-go", choices=_HEURISTICS)
 
     def __post_init__(self) -> None:
-        if self.heuristic not in _HEURISTICS:
-            raise InvalidParameter(
-                f"heuristic: must be one of {', '.join(map(repr, _HEURISTICS))}, got {self.heuristic!r}"
-            )
-        object.__setattr__(self, "delta", check_int_range("delta", self.delta, 1, 64))
-        if self.max_heading_change_deg is not None:
-            lim = check_range("max_heading_change_deg", self.max_heading_change_deg, 0.0, 180.0)
-            if lim <= 0.0:
-                raise InvalidParameter(
-                    f"max_heading_change_deg: must be in (0, 180] or None, got {self.max_heading_change_deg!r}"
-                )
-            object.__setattr__(self, "max_heading_change_deg", lim)
-        object.__setattr__(
-            self,
-            "turn_penalty_per_rad",
-            check_range("turn_penalty_per_rad", self.turn_penalty_per_rad, 0.0),
-        )
-        if self.n_heading_bins is not None:
-            object.__setattr__(
-                self,
-                "n_heading_bins",
-                check_int_range("n_heading_bins", self.n_heading_bins, 1, 4096),
-            )
-        object.__setattr__(
-            self,
-            "goal_tolerance_cells",
-            check_positive("goal_tolerance_cells", self.goal_tolerance_cells),
-        )
-        object.__setattr__(
-            self,
-            "goal_heading_tolerance_deg",
-            check_range("goal_heading_tolerance_deg", self.goal_heading_tolerance_deg, 0.0, 180.0),
-        )
-        check_search_limits(self)
+        validate_options(self)
 
     @classmethod
     def optimal(cls, **overrides: Any) -> SteeringLatticeOptions:
@@ -293,7 +284,9 @@ def lattice_directions(delta: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 @functools.lru_cache(maxsize=32)
-def _direction_tables(delta: int, limit_rad: float, n_bins: int | None) -> tuple[np.ndarray, ...]:
+def _direction_tables(
+    delta: int, limit_rad: float, n_bins: int | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, int]:
     """Per-direction tables that do not depend on the query (cached).
 
     Returns ``(off_i, off_j, heading, allowed, dturn, dir_bin, nbins)``: ``allowed`` (n, n) says
@@ -334,7 +327,7 @@ def _uniform_bin(heading: Any, n_bins: int) -> np.ndarray:
 class _Workspace(StampedWorkspace):
     """Per-bucket arrays of one map and bin count, reused between queries (stamped like A*'s)."""
 
-    __slots__ = ("bdir", "g", "grid", "heap", "li", "lj", "nbins", "parent", "stamp", "tag")
+    __slots__ = ("bdir", "g", "grid", "heap", "li", "lj", "nbins", "parent")
 
     def __init__(self, grid: GridMap, nbins: int) -> None:
         n = grid.nx * grid.ny * nbins
@@ -364,28 +357,35 @@ def _workspace(grid: GridMap, nbins: int) -> _Workspace:
     return _WORKSPACES.get(grid, nbins)
 
 
-_FIELDS: list[tuple[GridMap, float, float, float, tuple[np.ndarray, np.ndarray, np.ndarray]]] = []
-_FIELDS_SIZE = 4
 _EMPTY2 = np.zeros((1, 1))
+
+
+def _new_fields(
+    grid: GridMap, gx: float, gy: float, goal_tol: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    fields = lattice_heuristic_fields(grid.cost, gx, gy, goal_tol)
+    for f in fields:
+        f.flags.writeable = False
+    return fields
+
+
+#: The bound's fields by (map, goal in cells, goal tolerance), most recently used first.
+_FIELDS = WorkspaceCache(_new_fields, size=4)
 
 
 def _bound_fields(
     grid: GridMap, gx: float, gy: float, goal_tol: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The vertex values of the cost-to-go bound for one (map, goal, tolerance), cached."""
-    for g, x, y, t, fields in _FIELDS:
-        if g is grid and x == gx and y == gy and t == goal_tol:
-            return fields
-    fields = lattice_heuristic_fields(grid.cost, gx, gy, goal_tol)
-    for f in fields:
-        f.flags.writeable = False
-    _FIELDS.insert(0, (grid, gx, gy, goal_tol, fields))
-    del _FIELDS[_FIELDS_SIZE:]
+    fields: tuple[np.ndarray, np.ndarray, np.ndarray] = _FIELDS.get(grid, gx, gy, goal_tol)
     return fields
 
 
 def lattice_cost_to_go_bound(
-    grid: GridMap, goal: Any, points: Any, goal_tolerance_cells: float = 0.5
+    grid: GridMap,
+    goal: PointLike,
+    points: PointsLike | PointLike,
+    goal_tolerance_cells: float = 0.5,
 ) -> np.ndarray:
     """The ``"cost-to-go"`` heuristic: a lower bound on the cost from points to the goal disc.
 
@@ -419,7 +419,7 @@ def lattice_cost_to_go_bound(
     return out.reshape(pts.shape[:-1])
 
 
-def _limit_deg(opts: SteeringLatticeOptions, grid: GridMap, vehicle: Any) -> float:
+def _limit_deg(opts: SteeringLatticeOptions, grid: GridMap, vehicle: Vehicle | None) -> float:
     if opts.max_heading_change_deg is not None:
         return float(opts.max_heading_change_deg)
     if vehicle is None:
@@ -435,16 +435,261 @@ def _limit_deg(opts: SteeringLatticeOptions, grid: GridMap, vehicle: Any) -> flo
     return heading_change_limit_deg(radius, grid.resolution)
 
 
+# ---------------------------------------------------------------------------- query set-up
+@dataclass(frozen=True)
+class _Lattice:
+    """The successor tables of one query: the direction tables plus a row for the start.
+
+    Row ``d < n_dirs`` of ``succ`` / ``succ_n`` / ``turn_cost`` lists the directions that may
+    follow a step in direction ``d``; row ``n_dirs`` those that may leave the start.
+    """
+
+    delta: int
+    limit_deg: float
+    limit_rad: float
+    off_i: np.ndarray  # (n_dirs,) step offsets, 1 / delta cell
+    off_j: np.ndarray
+    theta: np.ndarray  # (n_dirs,) step headings, radians
+    nbins: int
+    succ: np.ndarray  # (n_dirs + 1, max_succ) allowed successor directions, left-packed
+    succ_n: np.ndarray  # (n_dirs + 1,) how many
+    turn_cost: np.ndarray  # (n_dirs + 1, max_succ) turn penalty of each, cells x cost
+    dir_bin: np.ndarray  # (n_dirs + 1,) heading bin of each row's state
+    start_bin: int
+    goal_ok: np.ndarray  # (n_dirs,) 1 where a last step in that direction meets the goal heading
+    step_min: np.ndarray  # (n_dirs,) least cost of a step (for the kernel's early bucket test)
+    penalty_cells: float  # turn penalty per radian, cells x cost
+
+    @property
+    def n_dirs(self) -> int:
+        """Successor directions (``8 delta``)."""
+        return int(self.theta.shape[0])
+
+
+def _lattice(
+    grid: GridMap,
+    opts: SteeringLatticeOptions,
+    vehicle: Vehicle | None,
+    start_yaw: float,
+    goal_heading: float | None,
+) -> _Lattice:
+    """The cached direction tables of ``delta`` and the limit, with the start's row added."""
+    delta = opts.delta
+    lim_deg = _limit_deg(opts, grid, vehicle)
+    lim = math.radians(lim_deg)
+    off_i, off_j, theta, allowed, dturn, dir_bin_d, nbins = _direction_tables(
+        delta, lim, opts.n_heading_bins
+    )
+    # Successor table: row d < n_dirs for a state reached in direction d, row n_dirs for the start.
+    start_turn = np.abs(_wrap(theta - start_yaw))
+    start_allowed = start_turn <= lim + _ANGLE_EPS
+    allowed_all = np.vstack([allowed, start_allowed[None, :]])
+    turn_all = np.vstack([dturn, start_turn[None, :]])
+    succ_n = allowed_all.sum(axis=1).astype(np.int32)
+    max_succ = max(int(succ_n.max()), 1)
+    # Row-wise indices of the allowed directions, left-packed (stable: ascending heading).
+    order = np.argsort(~allowed_all, axis=1, kind="stable")[:, :max_succ]
+    succ = np.ascontiguousarray(order.astype(np.int32))
+    penalty_cells = grid.metres_to_cells(opts.turn_penalty_per_rad)
+    turn_cost = np.take_along_axis(turn_all, order, axis=1) * penalty_cells
+    turn_cost[np.arange(max_succ)[None, :] >= succ_n[:, None]] = 0.0
+    turn_cost = np.ascontiguousarray(turn_cost)
+    if opts.n_heading_bins is None:
+        start_bin = int(np.argmin(start_turn))
+    else:
+        start_bin = int(_uniform_bin(start_yaw, nbins))
+    dir_bin = np.append(dir_bin_d, np.int32(start_bin)).astype(np.int32)
+    if goal_heading is None:
+        goal_ok = np.ones(theta.shape[0], dtype=np.uint8)
+    else:
+        tol = math.radians(opts.goal_heading_tolerance_deg)
+        goal_ok = (np.abs(_wrap(theta - goal_heading)) <= tol + _ANGLE_EPS).astype(np.uint8)
+    # The cheapest a step can be, with a margin for rounding.
+    step_min = np.hypot(off_i, off_j) / delta * (grid.min_cost * (1.0 - 1e-9))
+    return _Lattice(
+        delta, lim_deg, lim, off_i, off_j, theta, nbins, succ, succ_n, turn_cost, dir_bin,
+        start_bin, goal_ok, step_min, penalty_cells,
+    )  # fmt: skip
+
+
+def _heading_error_deg(yaw: float, goal_heading: float) -> float:
+    """Absolute heading difference, degrees."""
+    return math.degrees(abs(float(_wrap(yaw - goal_heading))))
+
+
+def _already_there(
+    grid: GridMap,
+    opts: SteeringLatticeOptions,
+    s_xy: tuple[float, float],
+    g_xy: tuple[float, float],
+    start_yaw: float,
+    goal_heading: float | None,
+) -> bool:
+    """Whether the start already meets the goal test (within tolerance, heading included)."""
+    start_goal_m = math.hypot(s_xy[0] - g_xy[0], s_xy[1] - g_xy[1])
+    return grid.metres_to_cells(start_goal_m) <= opts.goal_tolerance_cells and (
+        goal_heading is None
+        or _heading_error_deg(start_yaw, goal_heading) <= opts.goal_heading_tolerance_deg + 1e-9
+    )
+
+
+# ---------------------------------------------------------------------------- the search
+class _Search:
+    """One query's search: its tables, the map's workspace, the open list and the kernel state.
+
+    :meth:`step` is the ``step`` callback of :func:`~terrapath.search._common.run_chunked`.
+    """
+
+    def __init__(
+        self,
+        grid: GridMap,
+        opts: SteeringLatticeOptions,
+        lat: _Lattice,
+        s_cells: tuple[float, float],
+        g_cells: tuple[float, float],
+    ) -> None:
+        self.grid, self.lat = grid, lat
+        self.sx, self.sy = s_cells
+        self.gx, self.gy = g_cells
+        self.w = opts.heuristic_weight
+        self.goal_tol = opts.goal_tolerance_cells
+        self.hscale = self.w * grid.min_cost
+        self.use_field = opts.heuristic == "cost-to-go"
+        self.fields = (_EMPTY2, _EMPTY2, _EMPTY2)
+        self.ws = _workspace(grid, lat.nbins)
+        self.tag = self.ws.next_tag()
+        self.heap = self.ws.heap
+        self.state = np.zeros(N_STATE_LATTICE, dtype=np.int64)  # set by seed()
+        self.fstate = np.full(N_FSTATE_LATTICE, np.inf)
+
+    def seed(self, start_goal_m: float, start_yaw: float, stats: dict[str, Any]) -> None:
+        """Open the start's bucket with key ``w h`` (``stats`` gets the heuristic's figures)."""
+        grid, lat, ws = self.grid, self.lat, self.ws
+        ny, nx = grid.shape
+        cx = min(max(math.floor(self.sx), 0), nx - 1)
+        cy = min(max(math.floor(self.sy), 0), ny - 1)
+        b0 = (cy * nx + cx) * lat.nbins + lat.start_bin
+        ws.stamp[b0] = self.tag
+        ws.g[b0] = 0.0
+        ws.li[b0] = 0
+        ws.lj[b0] = 0
+        ws.bdir[b0] = lat.n_dirs
+        ws.parent[b0] = -1
+        h0 = self.hscale * max(grid.metres_to_cells(start_goal_m) - self.goal_tol, 0.0)
+        if self.use_field:
+            tf = time.perf_counter()
+            self.fields = _bound_fields(grid, self.gx, self.gy, self.goal_tol)
+            stats["heuristic_field_s"] = time.perf_counter() - tf
+            dx, dy = self.gx - self.sx, self.gy - self.sy
+            hf = float(lattice_heuristic_at(*self.fields, self.sx, self.sy))
+            hf += float(
+                turn_bound(dx, dy, math.hypot(dx, dy), start_yaw, self.goal_tol, lat.penalty_cells)
+            )
+            stats["heuristic_at_start"] = float(grid.cells_to_metres(hf))
+            h0 = max(h0, self.w * hf)
+        keys, ties, items = self.heap
+        keys[0], ties[0], items[0] = h0, 0.0, b0
+        self.state = new_state(1, b0, -1, -1)  # + goal parent bucket, goal direction
+
+    def expansions(self) -> int:
+        """Expansions so far."""
+        return int(self.state[ST_EXPANSIONS])
+
+    def step(self, todo: int) -> bool:
+        """Run at most ``todo`` expansions; True when the kernel stopped only at that limit."""
+        lat, ws = self.lat, self.ws
+        self.heap = lattice_search(
+            self.grid.cost, self.sx, self.sy, lat.delta, lat.off_i, lat.off_j, lat.step_min,
+            lat.dir_bin, lat.nbins, lat.succ, lat.succ_n, lat.turn_cost, lat.goal_ok,
+            self.gx, self.gy, self.goal_tol, self.hscale, self.w, int(self.use_field),
+            *self.fields, lat.theta, lat.penalty_cells,
+            ws.g, ws.li, ws.lj, ws.bdir, ws.parent, ws.stamp, self.tag,
+            *self.heap, self.state, self.fstate, todo,
+        )  # fmt: skip
+        return self.state[ST_STATUS] == LIMIT
+
+    def finish(self) -> None:
+        """Keep the (possibly grown) heap arrays in the workspace for the next query."""
+        self.ws.heap = self.heap
+
+    def lattice_path(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+        """``(gi, gj, gd, objective)``: lattice offsets (1 / delta cell) and step directions from
+        the start to the goal (FOUND, the landing step included) or to the best state (TIMEOUT),
+        and the objective of that state (cells x cost)."""
+        ws, lat, state = self.ws, self.lat, self.state
+        found = int(state[ST_STATUS]) == FOUND
+        node = int(state[ST_GOAL_PARENT]) if found else int(state[ST_NODE])
+        gi, gj, gd = extract_lattice_path(ws.parent, ws.li, ws.lj, ws.bdir, node)
+        if not found:
+            return gi, gj, gd, float(ws.g[node])
+        k = int(state[ST_GOAL_DIR])
+        gi = np.append(gi, gi[-1] + lat.off_i[k])
+        gj = np.append(gj, gj[-1] + lat.off_j[k])
+        gd = np.append(gd, k)
+        return gi, gj, gd, float(self.fstate[FS_GOAL_G])
+
+
+def _world_poses(
+    grid: GridMap, search: _Search, s_xy: tuple[float, float], start_yaw: float
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """``(xy, yaw, objective)``: the path's points in world metres (from exactly ``s_xy``), the
+    heading of the step reaching each, and its objective (cost x metres)."""
+    gi, gj, gd, objective_cells = search.lattice_path()
+    delta, theta = float(search.lat.delta), search.lat.theta
+    cells_xy = np.stack([search.sx + gi / delta, search.sy + gj / delta], axis=1)
+    xy = grid.grid_to_world(cells_xy)
+    xy[0] = s_xy  # exactly the caller's start, not its round trip through cell units
+    yaw = np.empty(len(gd))
+    yaw[0] = start_yaw
+    yaw[1:] = theta[gd[1:]]
+    return xy, yaw, float(grid.cells_to_metres(objective_cells))
+
+
+def _path_stats(
+    opts: SteeringLatticeOptions,
+    xy: np.ndarray,
+    yaw: np.ndarray,
+    objective: float,
+    g_xy: tuple[float, float],
+    goal_heading: float | None,
+) -> dict[str, float]:
+    """``objective``, ``turn_penalty``, ``goal_distance_m`` and ``goal_heading_error_deg``."""
+    stats = {
+        "objective": objective,
+        "turn_penalty": float(opts.turn_penalty_per_rad * np.abs(_wrap(np.diff(yaw))).sum()),
+        "goal_distance_m": float(math.hypot(xy[-1, 0] - g_xy[0], xy[-1, 1] - g_xy[1])),
+    }
+    if goal_heading is not None:
+        stats["goal_heading_error_deg"] = _heading_error_deg(float(yaw[-1]), goal_heading)
+    return stats
+
+
+def _no_path_reason(
+    expansions: int, opts: SteeringLatticeOptions, lim_deg: float, goal_heading: float | None
+) -> str:
+    """Why an exhausted search found nothing, in words."""
+    return (
+        f"every reachable (cell, heading) state ({expansions}) was expanded without a step that "
+        f"lands within {opts.goal_tolerance_cells:g} cells of the goal"
+        + (
+            ""
+            if goal_heading is None
+            else f" heading within {opts.goal_heading_tolerance_deg:g} deg of goal_heading"
+        )
+        + f" while turning at most {lim_deg:g} deg per step"
+    )
+
+
 # ---------------------------------------------------------------------------- adapter
 def plan_steering_lattice(
     grid: GridMap,
-    start: Any,
-    goal: Any,
+    start: PointLike,
+    goal: PointLike,
     options: SteeringLatticeOptions | None = None,
     *,
     heading: float = 0.0,
     goal_heading: float | None = None,
-    vehicle: Any = None,
+    vehicle: Vehicle | None = None,
 ) -> PlanResult:
     """Plan a steering-limited path over the report's interpolated lattice.
 
@@ -492,233 +737,56 @@ def plan_steering_lattice(
     OutOfBounds, StartBlocked, GoalBlocked
         Start or goal off the map or in a lethal cell.
     InvalidParameter
-        Bad options, or a non-finite heading.
+        Bad options, or a vehicle without a ``min_turn_radius`` when the limit is derived from it.
     """
-    t0 = time.perf_counter()
-    opts = options if options is not None else SteeringLatticeOptions()
-    if not isinstance(opts, SteeringLatticeOptions):
-        raise InvalidParameter(
-            f"options: must be a SteeringLatticeOptions, got {type(opts).__name__}"
-        )
-    heading = check_finite("heading", heading)
-    if goal_heading is not None:
-        goal_heading = check_finite("goal_heading", goal_heading)
+    q = Query.begin("steering-lattice", grid, options, SteeringLatticeOptions)
+    opts = q.options
+    # 1. endpoints (not snapped) and the query's successor tables
     snap_endpoints(grid, start, goal)  # validates both (OutOfBounds, StartBlocked, GoalBlocked)
-    s_xy = check_point(start, "start")
-    g_xy = check_point(goal, "goal")
-    sx, sy = (float(v) for v in grid.world_to_grid(s_xy))
-    gx, gy = (float(v) for v in grid.world_to_grid(g_xy))
-
-    delta = opts.delta
-    lim_deg = _limit_deg(opts, grid, vehicle)
-    lim = math.radians(lim_deg)
-    off_i, off_j, theta, allowed, dturn, dir_bin_d, nbins = _direction_tables(
-        delta, lim, opts.n_heading_bins
-    )
-    n_dirs = theta.shape[0]
+    s_xy, g_xy = check_point(start, "start"), check_point(goal, "goal")
     start_yaw = float(_wrap(heading))
-
-    # Successor table: row d < n_dirs for a state reached in direction d, row n_dirs for the start.
-    start_turn = np.abs(_wrap(theta - start_yaw))
-    start_allowed = start_turn <= lim + _ANGLE_EPS
-    allowed_all = np.vstack([allowed, start_allowed[None, :]])
-    turn_all = np.vstack([dturn, start_turn[None, :]])
-    succ_n = allowed_all.sum(axis=1).astype(np.int32)
-    max_succ = max(int(succ_n.max()), 1)
-    # Row-wise indices of the allowed directions, left-packed (stable: ascending heading).
-    order = np.argsort(~allowed_all, axis=1, kind="stable")[:, :max_succ]
-    succ = np.ascontiguousarray(order.astype(np.int32))
-    penalty_cells = grid.metres_to_cells(opts.turn_penalty_per_rad)
-    turn_cost = np.take_along_axis(turn_all, order, axis=1) * penalty_cells
-    turn_cost[np.arange(max_succ)[None, :] >= succ_n[:, None]] = 0.0
-    turn_cost = np.ascontiguousarray(turn_cost)
-    if opts.n_heading_bins is None:
-        start_bin = int(np.argmin(start_turn))
-    else:
-        start_bin = int(_uniform_bin(start_yaw, nbins))
-    dir_bin = np.append(dir_bin_d, np.int32(start_bin)).astype(np.int32)
-    if goal_heading is None:
-        goal_ok = np.ones(n_dirs, dtype=np.uint8)
-    else:
-        tol = math.radians(opts.goal_heading_tolerance_deg)
-        goal_ok = (np.abs(_wrap(theta - goal_heading)) <= tol + _ANGLE_EPS).astype(np.uint8)
-
-    # The cheapest a step can be (for the kernel's early bucket test), with a margin for rounding.
-    step_min = np.hypot(off_i, off_j) / delta * (grid.min_cost * (1.0 - 1e-9))
-    w = opts.heuristic_weight
-    goal_tol = opts.goal_tolerance_cells
-    stats: dict[str, Any] = {
-        "delta": delta,
-        "n_directions": n_dirs,
-        "n_heading_bins": nbins,
-        "max_heading_change_deg": lim_deg,
-        "min_turn_radius_m": grid.cells_to_metres(1.0 / (2.0 * math.sin(lim / 2.0)))
+    lat = _lattice(grid, opts, vehicle, start_yaw, goal_heading)
+    w, lim = opts.heuristic_weight, lat.limit_rad
+    q.stats.update(
+        delta=lat.delta,
+        n_directions=lat.n_dirs,
+        n_heading_bins=lat.nbins,
+        max_heading_change_deg=lat.limit_deg,
+        min_turn_radius_m=grid.cells_to_metres(1.0 / (2.0 * math.sin(lim / 2.0)))
         if lim < math.pi
         else 0.0,
-        "heuristic_weight": w,
-        "heuristic": opts.heuristic,
-        "suboptimality_bound": w,
-        "turn_penalty_per_rad": opts.turn_penalty_per_rad,
-    }
-
-    def heading_err(yaw: float) -> float:
-        return math.degrees(abs(float(_wrap(yaw - goal_heading))))
-
-    # Already there: a path of one pose (no step needed, none taken).
+        heuristic_weight=w,
+        heuristic=opts.heuristic,
+        suboptimality_bound=w,
+        turn_penalty_per_rad=opts.turn_penalty_per_rad,
+    )
+    status = Status.EXACT if w == 1.0 else Status.APPROXIMATE
     start_goal_m = math.hypot(s_xy[0] - g_xy[0], s_xy[1] - g_xy[1])
-    if grid.metres_to_cells(start_goal_m) <= goal_tol and (
-        goal_heading is None or heading_err(start_yaw) <= opts.goal_heading_tolerance_deg + 1e-9
-    ):
+    # 2. already there: a path of one pose (no step needed, none taken)
+    if _already_there(grid, opts, s_xy, g_xy, start_yaw, goal_heading):
         path = Path(np.array([s_xy]), np.array([start_yaw]), np.ones(1, dtype=np.int8))
-        stats.update(objective=0.0, turn_penalty=0.0, goal_distance_m=start_goal_m)
+        q.stats.update(objective=0.0, turn_penalty=0.0, goal_distance_m=start_goal_m)
         if goal_heading is not None:
-            stats["goal_heading_error_deg"] = heading_err(start_yaw)
-        status = Status.EXACT if w == 1.0 else Status.APPROXIMATE
-        return PlanResult(
-            status, path, 0.0, 0.0, 0, time.perf_counter() - t0, "steering-lattice", stats
-        )
-
-    ws = _workspace(grid, nbins)
-    tag = ws.next_tag()
-    cost = grid.cost
-    ny, nx = grid.shape
-    cx = min(max(math.floor(sx), 0), nx - 1)
-    cy = min(max(math.floor(sy), 0), ny - 1)
-    b0 = (cy * nx + cx) * nbins + start_bin
-    ws.stamp[b0] = tag
-    ws.g[b0] = 0.0
-    ws.li[b0] = 0
-    ws.lj[b0] = 0
-    ws.bdir[b0] = n_dirs
-    ws.parent[b0] = -1
-    keys, ties, items = ws.heap
-    hscale = w * grid.min_cost
-    h0 = hscale * max(grid.metres_to_cells(start_goal_m) - goal_tol, 0.0)
-    use_field = opts.heuristic == "cost-to-go"
-    if use_field:
-        tf = time.perf_counter()
-        fa, fbc, fbm = _bound_fields(grid, gx, gy, goal_tol)
-        stats["heuristic_field_s"] = time.perf_counter() - tf
-        hf = float(lattice_heuristic_at(fa, fbc, fbm, sx, sy))
-        dist0 = math.hypot(gx - sx, gy - sy)
-        hf += float(turn_bound(gx - sx, gy - sy, dist0, start_yaw, goal_tol, penalty_cells))
-        stats["heuristic_at_start"] = float(grid.cells_to_metres(hf))
-        h0 = max(h0, w * hf)
-    else:
-        fa = fbc = fbm = _EMPTY2
-    keys[0] = h0
-    ties[0] = 0.0
-    items[0] = b0
-    state = np.array([1, 0, b0, 0, -1, -1], dtype=np.int64)
-    fstate = np.array([np.inf, np.inf])
-    heap = [keys, ties, items]
-
-    def step(todo: int) -> bool:
-        heap[:] = lattice_search(
-            cost,
-            sx,
-            sy,
-            delta,
-            off_i,
-            off_j,
-            step_min,
-            dir_bin,
-            nbins,
-            succ,
-            succ_n,
-            turn_cost,
-            goal_ok,
-            gx,
-            gy,
-            goal_tol,
-            hscale,
-            w,
-            int(use_field),
-            fa,
-            fbc,
-            fbm,
-            theta,
-            penalty_cells,
-            ws.g,
-            ws.li,
-            ws.lj,
-            ws.bdir,
-            ws.parent,
-            ws.stamp,
-            tag,
-            *heap,
-            state,
-            fstate,
-            todo,
-        )
-        return state[3] == LIMIT
-
-    limit_hit = run_chunked(
-        step, lambda: int(state[1]), opts.max_expansions, opts.max_time_s, t0, min_chunk=256
+            q.stats["goal_heading_error_deg"] = _heading_error_deg(start_yaw, goal_heading)
+        return q.found(status, path, 0.0, 0, length=0.0)
+    # 3. seed and search in chunks (so that max_time_s is honoured)
+    sx, sy = (float(v) for v in grid.world_to_grid(s_xy))
+    gx, gy = (float(v) for v in grid.world_to_grid(g_xy))
+    search = _Search(grid, opts, lat, (sx, sy), (gx, gy))
+    search.seed(start_goal_m, start_yaw, q.stats)
+    limit = run_chunked(
+        search.step, search.expansions, opts.max_expansions, opts.max_time_s, q.t0, min_chunk=256
     )
-    keys, ties, items = heap
-    ws.heap = (keys, ties, items)
-    expansions = int(state[1])
-    code = int(state[3])
-    if code == EXHAUSTED:
-        stats["reason"] = (
-            f"every reachable (cell, heading) state ({expansions}) was expanded without a step that "
-            f"lands within {goal_tol:g} cells of the goal"
-            + (
-                ""
-                if goal_heading is None
-                else f" heading within {opts.goal_heading_tolerance_deg:g} deg of goal_heading"
-            )
-            + f" while turning at most {lim_deg:g} deg per step"
-        )
-        return PlanResult(
-            Status.NO_PATH,
-            None,
-            math.inf,
-            math.inf,
-            expansions,
-            time.perf_counter() - t0,
-            "steering-lattice",
-            stats,
-        )
-    if code == FOUND:
-        node = int(state[4])
-        gi, gj, gd = extract_lattice_path(ws.parent, ws.li, ws.lj, ws.bdir, node)
-        k = int(state[5])
-        gi = np.append(gi, gi[-1] + off_i[k])
-        gj = np.append(gj, gj[-1] + off_j[k])
-        gd = np.append(gd, k)
-        objective_cells = float(fstate[1])
-    else:
-        node = int(state[2])
-        gi, gj, gd = extract_lattice_path(ws.parent, ws.li, ws.lj, ws.bdir, node)
-        objective_cells = float(ws.g[node])
-    cells_xy = np.stack([sx + gi / float(delta), sy + gj / float(delta)], axis=1)
-    xy = grid.grid_to_world(cells_xy)
-    xy[0] = s_xy  # exactly the caller's start, not its round trip through cell units
-    yaw = np.empty(len(gd))
-    yaw[0] = start_yaw
-    yaw[1:] = theta[gd[1:]]
-    path = Path(xy, yaw, np.ones(len(gd), dtype=np.int8))
-    line_cost = path_cost(grid, path)
-    objective = float(grid.cells_to_metres(objective_cells))
-    stats["objective"] = objective
-    stats["turn_penalty"] = float(opts.turn_penalty_per_rad * np.abs(_wrap(np.diff(yaw))).sum())
-    stats["goal_distance_m"] = float(math.hypot(xy[-1, 0] - g_xy[0], xy[-1, 1] - g_xy[1]))
-    if goal_heading is not None:
-        stats["goal_heading_error_deg"] = heading_err(float(yaw[-1]))
-    if code == FOUND:
-        status = Status.EXACT if w == 1.0 else Status.APPROXIMATE
-    else:
+    search.finish()
+    expansions = search.expansions()
+    if int(search.state[ST_STATUS]) == EXHAUSTED:
+        reason = _no_path_reason(expansions, opts, lat.limit_deg, goal_heading)
+        return q.no_path(expansions, reason=reason)
+    # 4. the path (FOUND or TIMEOUT) and its result
+    xy, yaw, objective = _world_poses(grid, search, s_xy, start_yaw)
+    path = Path(xy, yaw, np.ones(len(yaw), dtype=np.int8))
+    q.stats.update(_path_stats(opts, xy, yaw, objective, g_xy, goal_heading))
+    if int(search.state[ST_STATUS]) != FOUND:
         status = Status.TIMEOUT
-        stats["limit"] = limit_hit
-    return PlanResult(
-        status,
-        path,
-        line_cost,
-        path.length,
-        expansions,
-        time.perf_counter() - t0,
-        "steering-lattice",
-        stats,
-    )
+        q.stats["limit"] = limit
+    return q.found(status, path, path_cost(grid, path), expansions)

@@ -11,7 +11,7 @@ validates the options and the endpoints, converts them to cell units through the
 the corners of the cells that contain them), keeps per-map buffers between queries, runs the
 kernel in chunks so that ``max_time_s`` is honoured, and builds the :class:`PlanResult`.
 
-Costs are those of DESIGN.md section 2: every edge and every shortcut costs the exact line
+Costs are those of docs/conventions.md, Cost: every edge and every shortcut costs the exact line
 integral of cell cost (:func:`terrapath._core.segment.segment_cost`), the same integral as
 ``path_cost``, so ``res.cost == path_cost(grid, res.path)``. A shortcut is taken only when it is
 not blocked and is not dearer than the lattice alternative, so on weighted terrain the path does
@@ -29,23 +29,42 @@ own best answer, as for the other methods; ``Status.APPROXIMATE`` means the goal
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .._core.astar import extract_path
 from .._core.heap import heap_new
+from .._core.protocol import (
+    EXHAUSTED,
+    FOUND,
+    LIMIT,
+    ST_EXPANSIONS,
+    ST_NODE,
+    ST_REQUEUED,
+    ST_STATUS,
+    ST_WALKS,
+    new_state,
+)
 from .._core.segment import SNAP_CELLS
-from .._core.theta_star import EXHAUSTED, FOUND, LIMIT, theta_search
-from ..config import check_search_limits
-from ..errors import GoalBlocked, InvalidMap, InvalidParameter, StartBlocked
+from .._core.theta_star import theta_search
+from ..config import (
+    heuristic_weight_option,
+    max_expansions_option,
+    max_time_option,
+    validate_options,
+)
+from ..errors import GoalBlocked, InvalidMap, StartBlocked
 from ..maps.grid import GridMap
 from ..path.metrics import path_cost
 from ..path.path import Path
-from ._common import StampedWorkspace, WorkspaceCache, check_point, run_chunked
+from ..types import PointLike
+from ._common import Query, StampedWorkspace, WorkspaceCache, check_point, run_chunked
 from .result import PlanResult, Status
+
+if TYPE_CHECKING:
+    from ..motion.vehicle import Vehicle
 
 __all__ = [
     "LazyThetaStarOptions",
@@ -72,12 +91,12 @@ class ThetaStarOptions:
         Same, for wall time in seconds (> 0); checked every few thousand expansions.
     """
 
-    heuristic_weight: float = 1.0
-    max_expansions: int | None = None
-    max_time_s: float | None = None
+    heuristic_weight: float = heuristic_weight_option()
+    max_expansions: int | None = max_expansions_option()
+    max_time_s: float | None = max_time_option()
 
     def __post_init__(self) -> None:
-        check_search_limits(self)
+        validate_options(self)
 
 
 @dataclass(frozen=True)
@@ -157,8 +176,6 @@ class _Workspace(StampedWorkspace):
         "heap",
         "parent",
         "pc",
-        "stamp",
-        "tag",
     )
 
     def __init__(self, grid: GridMap) -> None:
@@ -207,12 +224,9 @@ def _workspace(grid: GridMap) -> _Workspace:
 
 # ---------------------------------------------------------------------------- adapters
 def _plan(
-    grid: GridMap, start: Any, goal: Any, opts: ThetaStarOptions, heading: float, lazy: bool
+    q: Query[ThetaStarOptions], start: PointLike, goal: PointLike, heading: float, lazy: bool
 ) -> PlanResult:
-    t0 = time.perf_counter()
-    method = "lazy-theta-star" if lazy else "theta-star"
-    if not isinstance(grid, GridMap):
-        raise InvalidParameter(f"grid: must be a terrapath.GridMap, got {type(grid).__name__}")
+    grid, opts, method = q.grid, q.options, q.method
     sx, sy, _, _ = endpoint_in_cells(grid, start, "start")
     gx, gy, _, _ = endpoint_in_cells(grid, goal, "goal")
     ws = _workspace(grid)
@@ -237,7 +251,7 @@ def _plan(
     ws.flag[snode] = 0
     keys, ties, items = ws.heap
     keys[0], ties[0], items[0] = hscale * math.hypot(gx - sx, gy - sy), 0.0, snode
-    state = np.array([1, 0, snode, 0, 0, 0], dtype=np.int64)
+    state = new_state(1, snode, 0, 0)  # + segment walks, re-queued nodes
     fstate = np.array([np.inf])
     heap = [keys, ties, items]
 
@@ -267,33 +281,27 @@ def _plan(
             fstate,
             todo,
         )
-        return state[3] == LIMIT
+        return state[ST_STATUS] == LIMIT
 
-    limit_hit = run_chunked(step, lambda: int(state[1]), opts.max_expansions, opts.max_time_s, t0)
+    limit_hit = run_chunked(
+        step, lambda: int(state[ST_EXPANSIONS]), opts.max_expansions, opts.max_time_s, q.t0
+    )
     keys, ties, items = heap
     ws.heap = (keys, ties, items)
-    expansions = int(state[1])
-    code = int(state[3])
-    stats: dict[str, Any] = {
-        "heuristic_weight": w,
-        "segment_walks": int(state[4]),
-        "start_cells": (sx, sy),
-        "goal_cells": (gx, gy),
-    }
+    expansions = int(state[ST_EXPANSIONS])
+    code = int(state[ST_STATUS])
+    stats = q.stats
+    stats.update(
+        heuristic_weight=w,
+        segment_walks=int(state[ST_WALKS]),
+        start_cells=(sx, sy),
+        goal_cells=(gx, gy),
+    )
     if lazy:
-        stats["requeued"] = int(state[5])
+        stats["requeued"] = int(state[ST_REQUEUED])
     if code == EXHAUSTED:
-        return PlanResult(
-            Status.NO_PATH,
-            None,
-            math.inf,
-            math.inf,
-            expansions,
-            time.perf_counter() - t0,
-            method,
-            stats,
-        )
-    node = int(state[2])
+        return q.no_path(expansions)
+    node = int(state[ST_NODE])
     nodes = extract_path(ws.parent, node)
     cells = ws.node_xy(nodes, (sx, sy), (gx, gy))
     keep = np.ones(len(cells), dtype=bool)
@@ -315,20 +323,18 @@ def _plan(
             "this is a bug in terrapath, please report it"
         )
     path = Path.from_xy(xy, start_yaw=heading)
-    return PlanResult(
-        status, path, cost, path.length, expansions, time.perf_counter() - t0, method, stats
-    )
+    return q.found(status, path, cost, expansions)
 
 
 def plan_theta_star(
     grid: GridMap,
-    start: Any,
-    goal: Any,
+    start: PointLike,
+    goal: PointLike,
     options: ThetaStarOptions | None = None,
     *,
     heading: float = 0.0,
     goal_heading: float | None = None,
-    vehicle: Any = None,
+    vehicle: Vehicle | None = None,
 ) -> PlanResult:
     """Plan an any-angle path from ``start`` to ``goal`` with Theta* on the corner lattice.
 
@@ -361,21 +367,19 @@ def plan_theta_star(
     ------
     OutOfBounds, StartBlocked, GoalBlocked, InvalidParameter
     """
-    opts = options if options is not None else ThetaStarOptions()
-    if not isinstance(opts, ThetaStarOptions):
-        raise InvalidParameter(f"options: must be a ThetaStarOptions, got {type(opts).__name__}")
-    return _plan(grid, start, goal, opts, heading, lazy=False)
+    q = Query.begin("theta-star", grid, options, ThetaStarOptions)
+    return _plan(q, start, goal, heading, lazy=False)
 
 
 def plan_lazy_theta_star(
     grid: GridMap,
-    start: Any,
-    goal: Any,
+    start: PointLike,
+    goal: PointLike,
     options: LazyThetaStarOptions | None = None,
     *,
     heading: float = 0.0,
     goal_heading: float | None = None,
-    vehicle: Any = None,
+    vehicle: Vehicle | None = None,
 ) -> PlanResult:
     """Plan an any-angle path with Lazy Theta* (line-of-sight checks deferred to expansion).
 
@@ -386,9 +390,7 @@ def plan_lazy_theta_star(
     minimum cell cost), so more nodes are re-queued and the path can be a little dearer than
     Theta*'s.
     """
+    # Any ThetaStarOptions will do (the fields are the same); the default is the lazy class.
     opts = options if options is not None else LazyThetaStarOptions()
-    if not isinstance(opts, ThetaStarOptions):
-        raise InvalidParameter(
-            f"options: must be a LazyThetaStarOptions, got {type(opts).__name__}"
-        )
-    return _plan(grid, start, goal, opts, heading, lazy=True)
+    q = Query.begin("lazy-theta-star", grid, opts, ThetaStarOptions)
+    return _plan(q, start, goal, heading, lazy=True)

@@ -11,17 +11,22 @@ from __future__ import annotations
 
 import shutil
 from pathlib import Path as FsPath
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..errors import InvalidParameter
-from .plot import _axes, _pyplot, plot_map
+from .plot import axes_or_new, plot_map, pyplot
+
+if TYPE_CHECKING:
+    from ..drive.log import DriveLog
+    from ..drive.sensor import MovingObstacle
+    from ..scenarios.loader import Scenario
 
 __all__ = ["animate_drive", "plot_drive"]
 
 
-def _known_at(scenario: Any, log: Any, t: float) -> np.ndarray:
+def _known_at(scenario: Scenario, log: DriveLog, t: float) -> np.ndarray:
     """Known cost array at time ``t`` (the scenario's map plus the log's changes up to ``t``)."""
     cost = np.array(scenario.grid.cost)
     for tc, cells, costs in log.map_changes:
@@ -31,7 +36,9 @@ def _known_at(scenario: Any, log: Any, t: float) -> np.ndarray:
     return cost
 
 
-def _true_lethal_at(scenario: Any, log: Any, t: float, moving: list[Any]) -> np.ndarray:
+def _true_lethal_at(
+    scenario: Scenario, log: DriveLog, t: float, moving: list[MovingObstacle]
+) -> np.ndarray:
     """True lethal cells at ``t``: the map, hidden and roulette obstacles so far, moving ones now."""
     from ..maps.obstacles import RectangleObstacle, rasterize_all
 
@@ -54,7 +61,9 @@ def _overlay(lethal_known: np.ndarray, lethal_true: np.ndarray) -> np.ndarray:
     return img
 
 
-def plot_drive(log: Any, scenario: Any, ax: Any = None, *, title: str | None = None) -> Any:
+def plot_drive(
+    log: DriveLog, scenario: Scenario, ax: Any = None, *, title: str | None = None
+) -> Any:
     """Static view of a drive: final known map, trajectory, paths followed, re-plan points.
 
     Parameters
@@ -67,7 +76,7 @@ def plot_drive(log: Any, scenario: Any, ax: Any = None, *, title: str | None = N
     -------
     matplotlib Axes
     """
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     grid = scenario.grid
     known = _known_at(scenario, log, np.inf)
     plot_map(grid.with_cost(known), ax=ax, terrain=None, colorbar=False)
@@ -112,8 +121,8 @@ def plot_drive(log: Any, scenario: Any, ax: Any = None, *, title: str | None = N
 
 
 def animate_drive(
-    log: Any,
-    scenario: Any,
+    log: DriveLog,
+    scenario: Scenario,
     path: str | FsPath,
     fps: int = 10,
     *,
@@ -179,7 +188,7 @@ def animate_drive(
     n = len(log.times)
     frames = np.unique(np.linspace(0, n - 1, min(max_frames, n)).round().astype(int))
 
-    plt = _pyplot()
+    plt = pyplot()
     from matplotlib import colormaps
 
     fig, ax = plt.subplots(figsize=(5.2, 5.0))

@@ -9,30 +9,39 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path as FsPath
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+from ..types import PointLike, PointsLike
+
+if TYPE_CHECKING:
+    from ..maps.grid import GridMap
+    from ..path.path import Path
+    from ..scenarios.loader import Scenario
 
 __all__ = ["plot_expanded", "plot_map", "plot_paths", "plot_scenario", "save_figure"]
 
 
-def _pyplot() -> Any:
+def pyplot() -> Any:
+    """``matplotlib.pyplot``, imported on first use (the package itself never imports it)."""
     # matplotlib falls back to the Agg backend by itself when no display is available.
     import matplotlib.pyplot as plt
 
     return plt
 
 
-def _axes(ax: Any, figsize: tuple[float, float] = (7.5, 6.5)) -> Any:
+def axes_or_new(ax: Any, figsize: tuple[float, float] = (7.5, 6.5)) -> Any:
+    """``ax``, or the axes of a new figure of ``figsize`` inches when ``ax`` is None."""
     if ax is not None:
         return ax
-    plt = _pyplot()
+    plt = pyplot()
     _, ax = plt.subplots(figsize=figsize, constrained_layout=True)
     return ax
 
 
 def plot_map(
-    grid: Any,
+    grid: GridMap,
     ax: Any = None,
     *,
     terrain: np.ndarray | None = None,
@@ -62,7 +71,7 @@ def plot_map(
     """
     from matplotlib.colors import ListedColormap
 
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     cost = np.asarray(grid.cost, dtype=float)
     lethal = np.isinf(cost)
     shade = np.where(lethal, np.nan, cost)
@@ -106,11 +115,11 @@ def plot_map(
 
 
 def plot_paths(
-    paths: Mapping[str, Any],
+    paths: Mapping[str, Path | PointsLike | None],
     ax: Any = None,
     *,
-    start: Any = None,
-    goal: Any = None,
+    start: PointLike | None = None,
+    goal: PointLike | None = None,
     legend: bool = True,
     linewidth: float = 1.8,
 ) -> Any:
@@ -118,7 +127,7 @@ def plot_paths(
 
     ``None`` values (no path) are listed in the legend as "(no path)".
     """
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     for label, p in paths.items():
         if p is None:
             ax.plot([], [], linestyle="none", label=f"{label} (no path)")
@@ -151,13 +160,13 @@ def plot_paths(
 
 
 def plot_expanded(
-    points: Any, ax: Any = None, *, color: str = "#3070c0", label: str = "expanded"
+    points: PointsLike, ax: Any = None, *, color: str = "#3070c0", label: str = "expanded"
 ) -> Any:
     """Mark a search's expanded nodes (world metres, shape (K, 2)), e.g. ``res.stats["expanded_xy"]``.
 
     Plan with ``record_expanded=True`` (``method="astar"``) to get them; for teaching and debugging.
     """
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     p = np.asarray(points, dtype=float).reshape(-1, 2)
     ax.scatter(
         p[:, 0],
@@ -173,8 +182,8 @@ def plot_expanded(
 
 
 def plot_scenario(
-    scenario: Any,
-    paths: Mapping[str, Any] | None = None,
+    scenario: Scenario,
+    paths: Mapping[str, Path | PointsLike | None] | None = None,
     ax: Any = None,
     *,
     title: str | None = None,
@@ -205,5 +214,5 @@ def save_figure(ax: Any, filename: str | FsPath, *, dpi: int = 130) -> FsPath:
         out.parent.mkdir(parents=True, exist_ok=True)
     fig = ax.figure
     fig.savefig(out, dpi=dpi)
-    _pyplot().close(fig)
+    pyplot().close(fig)
     return out

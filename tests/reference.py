@@ -1,18 +1,36 @@
 """Slow, plain-Python reference planners: the oracles of the test suite.
 
 Written for clarity, not speed (``heapq`` and dicts, no numba), and independently of the kernels in
-:mod:`terrapath._core`, so that agreement between the two means something.
+:mod:`terrapath._core`, so that agreement between the two means something. This module belongs to
+the tests, not to the installed package: test modules import it as ``reference`` (pyproject.toml's
+``[tool.pytest.ini_options] pythonpath`` puts ``tests/`` on the import path).
 """
 
 from __future__ import annotations
 
 import heapq
 import math
+import os
 from collections.abc import Callable
 
 import numpy as np
 
-__all__ = ["reference_astar"]
+__all__ = ["reference_astar", "subprocess_env"]
+
+
+def subprocess_env(**extra: str) -> dict[str, str]:
+    """``os.environ`` plus ``extra``, with this module's folder first on ``PYTHONPATH``.
+
+    For tests that run a script in a fresh interpreter (``NUMBA_DISABLE_JIT=1``) which imports
+    ``reference`` too: pytest's ``pythonpath`` setting reaches only its own process.
+
+    >>> env = subprocess_env(NUMBA_DISABLE_JIT="1")
+    >>> env["NUMBA_DISABLE_JIT"], os.path.basename(env["PYTHONPATH"].split(os.pathsep)[0])
+    ('1', 'tests')
+    """
+    here = os.path.dirname(os.path.abspath(__file__))
+    paths = [here, *filter(None, os.environ.get("PYTHONPATH", "").split(os.pathsep))]
+    return {**os.environ, **extra, "PYTHONPATH": os.pathsep.join(paths)}
 
 
 # ---------------------------------------------------------------------------- grid A*
@@ -107,7 +125,7 @@ def _ref_snap(v: float) -> float:
 def reference_segment_cost(cost: np.ndarray, x0: float, y0: float, x1: float, y1: float) -> float:
     """Integral of cell cost along a segment in cell units, by sorting its grid-line crossings.
 
-    Same contract as :func:`terrapath._core.segment.segment_cost` (DESIGN.md section 2): cell
+    Same contract as :func:`terrapath._core.segment.segment_cost` (docs/conventions.md, Cost): cell
     interiors count their cost, a piece on a grid line counts the cheaper neighbour (off-map cells
     do not exist), corners have zero length; ``inf`` if the segment leaves the map, runs through a
     lethal cell, along an edge with no free side, or through (not merely to) a grid corner whose
@@ -200,7 +218,7 @@ def _ref_turn_crosses_pinch(
     c: np.ndarray, corner: tuple[float, float], came: tuple[float, float], to: tuple[float, float]
 ) -> bool:
     """Whether a path arriving at ``corner`` from ``came`` and leaving to ``to`` squeezes through
-    the two diagonally touching lethal cells there (DESIGN.md section 2 blocking rule)."""
+    the two diagonally touching lethal cells there (blocking rule, docs/conventions.md, Cost)."""
     x, y = corner
     if x != math.floor(x) or y != math.floor(y):
         return False

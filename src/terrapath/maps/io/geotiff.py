@@ -1,0 +1,128 @@
+"""GeoTIFF maps through rasterio (the optional ``terrapath[geo]`` extra).
+
+Band 1 is the cost per metre; nodata and NaN cells are lethal (``occupied_cost``). A north-up
+raster is flipped so that row 0 is the south edge and the origin is its south-west corner; a
+south-up raster is read as it is; a plain TIFF without georeferencing gets unit cells at (0, 0).
+Rotated, sheared or non-square pixels are rejected. Saving writes a north-up float64 GeoTIFF with
+the geotransform and the CRS.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path as FsPath
+from typing import Any
+
+import numpy as np
+
+from ...errors import InvalidMap
+from ..grid import GridMap
+from ._common import check_geometry, make_grid, read_bytes
+from .registry import LoadOptions, MapFormat, SaveOptions
+
+__all__ = ["FORMAT"]
+
+
+def _rasterio(path: FsPath) -> Any:
+    try:
+        import rasterio
+    except ImportError:
+        raise InvalidMap(
+            f"{path}: reading/writing GeoTIFF needs rasterio; install it with `pip install terrapath[geo]`"
+        ) from None
+    return rasterio
+
+
+def _load_geotiff(
+    path: FsPath, resolution: float | None, origin: Sequence[float] | None, occupied_cost: float
+) -> GridMap:
+    read_bytes(path)
+    rasterio = _rasterio(path)
+    import warnings
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", rasterio.errors.NotGeoreferencedWarning)
+            with rasterio.open(path) as ds:
+                band = ds.read(1, masked=True)
+                tr = ds.transform
+                crs = ds.crs
+                georef = not (tr.is_identity and crs is None)
+    except rasterio.errors.RasterioError as exc:
+        raise InvalidMap(f"{path}: cannot read GeoTIFF ({exc})") from None
+    data = np.ma.getdata(band).astype(np.float64)
+    nodata = np.ma.getmaskarray(band) | np.isnan(data)
+    cost = np.where(nodata, occupied_cost, data)  # nodata (and NaN) cells are lethal
+    ny = cost.shape[0]
+    if georef:
+        a, b, c, d, e, f = tr.a, tr.b, tr.c, tr.d, tr.e, tr.f
+        if b != 0 or d != 0:
+            raise InvalidMap(
+                f"{path}: geotransform: a rotated or sheared raster is not supported, got {tuple(tr)[:6]}"
+            )
+        if a <= 0:
+            raise InvalidMap(
+                f"{path}: geotransform: pixel width must be > 0 (west to east), got {a!r}"
+            )
+        if not math.isclose(abs(e), a, rel_tol=1e-9):
+            raise InvalidMap(f"{path}: geotransform: pixels must be square, got {a!r} x {abs(e)!r}")
+        if e < 0:  # north-up: row 0 is the north edge; the south-west corner is f + e * ny
+            cost, file_org = cost[::-1], (c, f + e * ny)
+        else:  # south-up: row 0 is already the south edge
+            file_org = (c, f)
+        file_res = a
+    else:  # a plain TIFF image: row 0 is the top, unit cells at the origin
+        cost, file_res, file_org = cost[::-1], 1.0, (0.0, 0.0)
+    crs_s = None
+    if crs is not None:
+        crs_s = crs.to_string() or crs.to_wkt()
+    r, o = check_geometry(
+        path, file_res if resolution is None else resolution, file_org if origin is None else origin
+    )
+    return make_grid(path, cost, r, o, crs_s)
+
+
+def _write_geotiff(grid: GridMap, path: FsPath) -> None:
+    rasterio = _rasterio(path)
+    from affine import Affine
+
+    x0, y0 = grid.origin
+    r = grid.resolution
+    transform = Affine(
+        r, 0.0, x0, 0.0, -r, y0 + grid.ny * r
+    )  # north-up, from the north-west corner
+    profile = {
+        "driver": "GTiff",
+        "height": grid.ny,
+        "width": grid.nx,
+        "count": 1,
+        "dtype": "float64",
+        "transform": transform,
+    }
+    if grid.crs:
+        profile["crs"] = grid.crs
+    try:
+        with rasterio.open(path, "w", **profile) as ds:
+            ds.write(np.ascontiguousarray(grid.cost[::-1]), 1)
+    except rasterio.errors.RasterioError as exc:
+        raise InvalidMap(f"{path}: cannot write GeoTIFF ({exc})") from None
+
+
+def load(path: FsPath, options: LoadOptions) -> GridMap:
+    """Load band 1 of a GeoTIFF; ``options`` geometry overrides the geotransform."""
+    return _load_geotiff(path, options.resolution_m, options.origin_m, options.occupied_cost)
+
+
+def save(grid: GridMap, path: FsPath, options: SaveOptions) -> None:
+    """Write a north-up float64 GeoTIFF with the geotransform and CRS."""
+    _write_geotiff(grid, path)
+
+
+FORMAT = MapFormat(
+    name="geotiff",
+    suffixes=(".tif", ".tiff"),
+    load=load,
+    save=save,
+    doc="GeoTIFF, band 1 the cost per metre (needs the terrapath[geo] extra)",
+)

@@ -1,0 +1,153 @@
+"""Greyscale map images: Netpbm PGM (parsed here) and PNG and friends (through Pillow).
+
+These are the image half of the ROS map_server format (:mod:`terrapath.maps.io.ros`); they are
+not map formats of their own. Row 0 of an image is its *top* (north) row.
+
+>>> import tempfile
+>>> from pathlib import Path
+>>> import numpy as np
+>>> with tempfile.TemporaryDirectory() as tmp:
+...     write_pgm(Path(tmp) / "m.pgm", np.array([[0, 128, 255]]))
+...     pixels, maxval = read_pgm(Path(tmp) / "m.pgm")
+>>> pixels.tolist(), maxval
+([[0, 128, 255]], 255)
+"""
+
+from __future__ import annotations
+
+from pathlib import Path as FsPath
+
+import numpy as np
+
+from ...errors import InvalidMap
+from ._common import read_bytes
+
+__all__ = ["read_image", "read_pgm", "write_pgm"]
+
+
+def read_pgm(path: str | FsPath) -> tuple[np.ndarray, int]:
+    """Read a Netpbm greyscale image (``P5`` binary or ``P2`` ASCII; 8- or 16-bit).
+
+    Returns
+    -------
+    pixels : ndarray, shape (height, width), uint16
+        Sample values as stored; row 0 is the *top* of the image.
+    maxval : int
+        The header's maximum value (255 for 8-bit, up to 65535 for 16-bit).
+
+    Raises
+    ------
+    InvalidMap
+        Missing/empty file, bad magic number or header, sample above ``maxval``, or fewer pixels
+        than the header promises (the message says "truncated").
+    """
+    p = FsPath(path)
+    data = read_bytes(p)
+    magic = data[:2]
+    if magic not in (b"P5", b"P2"):
+        raise InvalidMap(f"{p}: expected a PGM image (magic 'P5' or 'P2'), got {magic!r}")
+    # Header: magic, width, height, maxval, separated by whitespace; '#' starts a comment.
+    pos = 2
+    fields: list[int] = []
+    n = len(data)
+    while len(fields) < 3:
+        while pos < n and (data[pos : pos + 1].isspace() or data[pos : pos + 1] == b"#"):
+            if data[pos : pos + 1] == b"#":
+                while pos < n and data[pos : pos + 1] not in (b"\n", b"\r"):
+                    pos += 1
+            else:
+                pos += 1
+        start = pos
+        while pos < n and not data[pos : pos + 1].isspace() and data[pos : pos + 1] != b"#":
+            pos += 1
+        token = data[start:pos]
+        name = ("width", "height", "maxval")[len(fields)]
+        if not token:
+            raise InvalidMap(f"{p}: PGM header truncated: expected {name}, got end of file")
+        if not token.isdigit():
+            raise InvalidMap(
+                f"{p}: PGM header: {name} must be a positive integer, got {token[:20]!r}"
+            )
+        fields.append(int(token))
+    width, height, maxval = fields
+    if width <= 0 or height <= 0:
+        raise InvalidMap(f"{p}: PGM header: width and height must be > 0, got {width} x {height}")
+    if not 1 <= maxval <= 65535:
+        raise InvalidMap(f"{p}: PGM header: maxval must be in [1, 65535], got {maxval}")
+    count = width * height
+    if magic == b"P5":
+        pos += 1  # exactly one whitespace byte separates the header from the raster
+        itemsize = 1 if maxval < 256 else 2
+        raster = data[pos : pos + count * itemsize]
+        if len(raster) < count * itemsize:
+            raise InvalidMap(
+                f"{p}: PGM truncated: expected {count * itemsize} bytes of pixel data "
+                f"({width} x {height}, {8 * itemsize}-bit), got {len(raster)}"
+            )
+        pix = np.frombuffer(raster, dtype=np.uint8 if itemsize == 1 else ">u2").astype(np.uint16)
+    else:
+        tokens = data[pos:].split()
+        if len(tokens) < count:
+            raise InvalidMap(
+                f"{p}: PGM truncated: expected {count} ASCII samples ({width} x {height}), got {len(tokens)}"
+            )
+        try:
+            vals = np.array([int(t) for t in tokens[:count]], dtype=np.int64)
+        except ValueError:
+            raise InvalidMap(f"{p}: PGM (P2): samples must be integers") from None
+        if vals.min() < 0:
+            raise InvalidMap(f"{p}: PGM (P2): samples must be >= 0, got {int(vals.min())}")
+        pix = np.minimum(vals, 65536).astype(np.uint32)
+    if int(pix.max()) > maxval:
+        raise InvalidMap(f"{p}: PGM: a sample exceeds maxval {maxval}: got {int(pix.max())}")
+    return pix.astype(np.uint16).reshape(height, width), maxval
+
+
+def write_pgm(path: str | FsPath, pixels: np.ndarray, maxval: int = 255) -> None:
+    """Write a binary (``P5``) PGM; ``pixels`` shape (height, width), row 0 at the top."""
+    pix = np.asarray(pixels)
+    h, w = pix.shape
+    header = f"P5\n# written by terrapath\n{w} {h}\n{maxval}\n".encode("ascii")
+    body = pix.astype(np.uint8 if maxval < 256 else ">u2").tobytes()
+    FsPath(path).write_bytes(header + body)
+
+
+def read_image(path: FsPath) -> tuple[np.ndarray, np.ndarray | None]:
+    """Grey shade in [0, 1] (mean of the colour channels) and alpha in [0, 1] (or None).
+
+    Row 0 is the top of the image. PGM/PNM files are parsed here; other formats (PNG...) via
+    Pillow, imported lazily.
+    """
+    if path.suffix.lower() in (".pgm", ".pnm"):
+        pix, maxval = read_pgm(path)
+        return pix.astype(np.float64) / maxval, None
+    if not path.exists():
+        raise InvalidMap(f"{path}: image file not found")
+    from PIL import Image, UnidentifiedImageError
+
+    try:
+        with Image.open(path) as img:
+            img.load()
+            mode = img.mode
+            if mode in ("1", "P", "PA", "CMYK", "YCbCr", "LAB", "HSV", "La", "RGBa", "RGBX"):
+                img = img.convert(  # type: ignore[assignment]  # an Image, no longer an ImageFile
+                    "RGBA" if mode in ("P", "PA", "La", "RGBa") else "L" if mode == "1" else "RGB"
+                )
+                mode = img.mode
+            arr = np.asarray(img)
+    except (UnidentifiedImageError, OSError, ValueError) as exc:
+        raise InvalidMap(
+            f"{path}: cannot read image ({exc}); expected a PGM or PNG map image"
+        ) from None
+    if mode.startswith("I"):  # 16-bit greyscale ('I;16', or 'I' from a 16-bit PNG)
+        if arr.min() < 0 or arr.max() > 65535:
+            raise InvalidMap(f"{path}: 32-bit integer image: expected 16-bit samples in [0, 65535]")
+        return arr.astype(np.float64) / 65535.0, None
+    if mode == "F":
+        raise InvalidMap(f"{path}: floating-point image: expected 8- or 16-bit greyscale or colour")
+    a = arr.astype(np.float64) / 255.0
+    if a.ndim == 2:
+        return a, None
+    if mode in ("LA", "RGBA"):
+        return a[..., :-1].mean(axis=-1), a[..., -1]
+    return a.mean(axis=-1), None
