@@ -35,6 +35,7 @@ _EXPORTS: dict[str, str] = {
     "save_map": "terrapath.maps.io",
     "Vehicle": "terrapath.motion.vehicle",
     "path_cost": "terrapath.path.metrics",
+    "first_blocked": "terrapath.path.metrics",
     "Path": "terrapath.path.path",
     "Scenario": "terrapath.scenarios",
     "load_scenario": "terrapath.scenarios",
@@ -48,6 +49,8 @@ _EXPORTS: dict[str, str] = {
     "compare_methods": "terrapath.compare",
     "IncrementalPlanner": "terrapath.search.dstar_lite",
     "DriveLog": "terrapath.drive",
+    "warm_up": "terrapath.drive.warmup",
+    "WarmupReport": "terrapath.drive.warmup",
     "available_methods": "terrapath.search.registry",
     "get_method": "terrapath.search.registry",
     "Method": "terrapath.search.registry",
@@ -61,10 +64,11 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs
     from . import drive
     from .compare import compare_methods
     from .drive import DriveLog
+    from .drive.warmup import WarmupReport, warm_up
     from .maps.grid import GridMap
     from .maps.io import load_map, save_map
     from .motion.vehicle import Vehicle
-    from .path.metrics import path_cost
+    from .path.metrics import first_blocked, path_cost
     from .path.path import Path
     from .scenarios import Scenario, load_scenario
     from .search.astar import AStarOptions
@@ -132,14 +136,17 @@ __all__ = [
     "TerrapathError",
     "ThetaStarOptions",
     "Vehicle",
+    "WarmupReport",
     "__version__",
     "available_methods",
     "compare_methods",
     "drive",
+    "first_blocked",
     "get_method",
     "load_map",
     "load_scenario",
     "path_cost",
     "plan",
     "save_map",
+    "warm_up",
 ]

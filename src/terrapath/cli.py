@@ -14,6 +14,7 @@ Examples
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import math
 import sys
@@ -53,7 +54,7 @@ def _parse_option(text: str) -> tuple[str, Any]:
 def _build_parser() -> _Parser:
     # The registry and the drive options import no kernels (the CLI starts fast).
     from terrapath.drive.options import REPLANNERS
-    from terrapath.search.registry import available_methods
+    from terrapath.search.registry import available_methods, method_replanners
 
     p = _Parser(prog="terrapath", description="Plan drivable paths over terrain-cost maps.")
     p.add_argument("--version", action="store_true", help="print the version and exit")
@@ -120,9 +121,16 @@ def _build_parser() -> _Parser:
     )
     sv.add_argument("scenario", metavar="SCENARIO", help="built-in scenario name or scenario YAML")
     sv.add_argument(
+        "--method",
+        help=f"planning method of the drive, one of {', '.join(available_methods())} "
+        "(default: the scenario's planner.method)",
+    )
+    sv.add_argument(
         "--replanner",
         choices=REPLANNERS,
-        help="re-planner (default: the scenario's, else incremental)",
+        help="re-planner (default: the scenario's, else the method's default: incremental where "
+        "it has an incremental planner, else full); each method's re-planners: "
+        + "; ".join(f"{m} {'/'.join(r)}" for m, r in method_replanners().items()),
     )
     sv.add_argument(
         "--seed", type=int, help="seed of the obstacle roulette (default: the scenario's, else 0)"
@@ -254,7 +262,14 @@ def _cmd_drive(args: argparse.Namespace) -> int:
     scn = tp.load_scenario(args.scenario)
     bar = _ProgressBar(f"driving {scn.name}") if sys.stderr.isatty() else None
     try:
-        log = drive(scn, args.replanner, args.seed, progress=bar.update if bar else None)
+        with _compile_notice():
+            log = drive(
+                scn,
+                args.replanner,
+                args.seed,
+                method=args.method,
+                progress=bar.update if bar else None,
+            )
     finally:
         if bar is not None:
             bar.close()
@@ -273,27 +288,73 @@ def _cmd_drive(args: argparse.Namespace) -> int:
 
 
 class _ProgressBar:
-    """A tqdm bar over simulated seconds (terminal only)."""
+    """A tqdm bar over simulated seconds (terminal only), shown from the first simulated second."""
 
     def __init__(self, desc: str) -> None:
-        from tqdm import tqdm
-
-        self._bar = tqdm(
-            desc=desc, unit="sim s", leave=False, bar_format="{desc}: {n:.0f} sim s [{elapsed}]"
-        )
+        self._desc = desc
+        self._bar: Any = None
 
     def update(self, sim_time_s: float) -> None:
+        if self._bar is None:  # not before the drive starts (after the kernel warm-up)
+            from tqdm import tqdm
+
+            self._bar = tqdm(
+                desc=self._desc,
+                unit="sim s",
+                leave=False,
+                bar_format="{desc}: {n:.0f} sim s [{elapsed}]",
+            )
         self._bar.n = sim_time_s
         self._bar.refresh()
 
     def close(self) -> None:
-        self._bar.close()
+        if self._bar is not None:
+            self._bar.close()
+
+
+class _CompileNotice:
+    """The one-line "compiling kernels (first run only)" notice: a tqdm bar over warm-up steps.
+
+    A callback of :func:`terrapath.drive.warmup.report_progress`; the warm-up calls it only when
+    some kernel is cold, so a warm cache shows nothing.
+    """
+
+    def __init__(self) -> None:
+        self._bar: Any = None
+
+    def __call__(self, p: Any) -> None:
+        if self._bar is None:
+            from tqdm import tqdm
+
+            self._bar = tqdm(
+                total=p.total,
+                desc="compiling kernels (first run only)",
+                unit="step",
+                file=sys.stderr,
+                bar_format="{desc}: {bar:12} {n}/{total} [{elapsed}]{postfix}",
+            )
+        self._bar.n = p.done
+        self._bar.set_postfix_str(p.step, refresh=False)
+        self._bar.refresh()
+        if p.done >= p.total:
+            self._bar.close()
+            self._bar = None
+
+
+def _compile_notice() -> contextlib.AbstractContextManager[None]:
+    """Show the compile notice for warm-ups inside the block, on a terminal (stderr) only."""
+    if not sys.stderr.isatty():
+        return contextlib.nullcontext()
+    from terrapath.drive.warmup import report_progress
+
+    return report_progress(_CompileNotice())
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
     from terrapath.demo import run_demo
 
-    report = run_demo(args.out)
+    with _compile_notice():
+        report = run_demo(args.out)
     print(report.table)
     print(f"drive seed-field-hidden (incremental): {report.drive_summary}")
     files = [report.plot, *report.drive_files, report.summary]

@@ -1,5 +1,7 @@
 """``terrapath demo``: compare every method on the embedded ``seed-field``, then drive it.
 
+0. Every kernel is compiled (first run only) or loaded from numba's cache first
+   (:func:`terrapath.drive.warmup.warm_up`), so that no timing below includes compilation.
 1. The comparison table is :func:`terrapath.compare.format_table`'s: one row per method with its
    status, median planning time, length, cost (the line integral of docs/conventions.md), largest
    heading change and smallest clearance; methods come from the planner registry.
@@ -11,18 +13,25 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .compare import ComparisonRow, compare_methods, format_table
 from .scenarios import load_scenario
 from .search.registry import available_methods
+
+if TYPE_CHECKING:
+    from .drive.warmup import WarmupReport
 
 __all__ = ["DemoReport", "demo_variants", "run_demo"]
 
 
 @dataclass(frozen=True)
 class DemoReport:
-    """What the demo wrote: the Markdown table, the files' paths and the rows."""
+    """What the demo wrote: the Markdown table, the files' paths and the rows.
+
+    ``warmup`` is the kernel warm-up run before anything was timed
+    (:func:`terrapath.drive.warmup.warm_up`).
+    """
 
     table: str
     plot: FsPath
@@ -30,6 +39,7 @@ class DemoReport:
     rows: list[ComparisonRow] = field(default_factory=list)
     drive_summary: str = ""
     drive_files: tuple[FsPath, ...] = ()
+    warmup: WarmupReport | None = None
 
 
 def demo_variants() -> list[tuple[str, str, dict[str, Any]]]:
@@ -61,11 +71,15 @@ def run_demo(
     """
     from . import viz
     from .drive import drive
+    from .drive.warmup import warm_up
     from .viz.animate import animate_drive, plot_drive
 
     out = FsPath(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     scn = load_scenario("seed-field")
+    hidden = load_scenario("seed-field-hidden")
+    # Every kernel compiled (first run only) or loaded before anything is timed.
+    warmup = warm_up(available_methods(), drive=[hidden.planner.method], replanners=["incremental"])
     rows = compare_methods(scn, demo_variants(), runs=runs)
     table = format_table(rows)
     plot = out / "seed-field.png"
@@ -73,7 +87,6 @@ def run_demo(
         scn, {r.label: r.result.path for r in rows}, title="seed-field: every method"
     )
     viz.save_figure(ax, plot)
-    hidden = load_scenario("seed-field-hidden")
     log = drive(hidden, "incremental", 0)
     drive_files = [
         viz.save_figure(plot_drive(log, hidden), out / "drive.png"),
@@ -96,4 +109,5 @@ def run_demo(
         rows=rows,
         drive_summary=log.summary(),
         drive_files=tuple(drive_files),
+        warmup=warmup,
     )

@@ -85,7 +85,7 @@ def test_local_replan_splices_with_a_five_node_buffer():
     a, b = lp.section(job)
     assert a == pytest.approx(s_in - 5.0) and b == pytest.approx(s_out + 5.0)  # 5 nodes of 1 m
     out = lp.replan(job)
-    assert out.xy is not None and out.method == "local/astar"
+    assert out.xy is not None and out.method == "astar" and out.replanner == "local"
     new = out.xy
     # the old path is kept up to a (less a cell) and from b (plus a cell) on
     before = new[new[:, 0] < a + 2.5 - 1.0]

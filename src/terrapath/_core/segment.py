@@ -47,7 +47,16 @@ from world metres (``(x - x0) / r``) that are meant to lie on grid lines or corn
 crossings closer than ``CORNER_TOL_CELLS`` along the segment are treated as one simultaneous
 crossing of a corner.
 
-The kernels allocate nothing; they also run with ``NUMBA_DISABLE_JIT=1``.
+Where a path is blocked
+-----------------------
+:func:`polyline_first_blocked` answers "is this path still free, and if not, where does it stop
+being free" with the same walk: it tests each segment as :func:`segment_cost` does and walks a
+blocked one again in a third mode of the walk, which reports the first blocked stretch (pieces
+in lethal cells or on edges between two lethal cells, pinch corners, the part off the map)
+instead of the integral. A path is blocked there exactly when :func:`polyline_cost` is ``+inf``.
+
+The kernels allocate nothing (but a 6-float scratch array in :func:`polyline_first_blocked`);
+they also run with ``NUMBA_DISABLE_JIT=1``.
 """
 
 from __future__ import annotations
@@ -63,6 +72,7 @@ __all__ = [
     "pinch_corner",
     "polyline_blocked",
     "polyline_cost",
+    "polyline_first_blocked",
     "segment_blocked",
     "segment_cells",
     "segment_cells_capacity",
@@ -207,20 +217,31 @@ def _walk(cost, x0, y0, x1, y1, out_ix, out_iy, out_len):
     dy = y1 - y0
     if dx == 0.0 and dy == 0.0:
         return (_INF if _point_blocked(cost, x0, y0) else 0.0), 0
+    return _dispatch(cost, x0, y0, x1, y1, out_ix, out_iy, out_len, None)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _dispatch(cost, x0, y0, x1, y1, out_ix, out_iy, out_len, span):
+    """:func:`_steps` for a non-degenerate on-map segment (snapped), by the kind of its pieces."""
     # Pieces lie in cell interiors unless the segment runs exactly along a grid line: along
     # the horizontal line y = iy (edge = 1) or the vertical line x = ix (edge = 2). The two
     # cases share one walk compiled twice: with edge=None the edge branches are pruned and the
     # loop is as tight as a plain Amanatides-Woo walk.
-    if dy == 0.0 and y0 == math.floor(y0):
-        return _steps(cost, x0, y0, x1, y1, 1, out_ix, out_iy, out_len)
-    if dx == 0.0 and x0 == math.floor(x0):
-        return _steps(cost, x0, y0, x1, y1, 2, out_ix, out_iy, out_len)
-    return _steps(cost, x0, y0, x1, y1, None, out_ix, out_iy, out_len)
+    if y1 == y0 and y0 == math.floor(y0):
+        return _steps(cost, x0, y0, x1, y1, 1, out_ix, out_iy, out_len, span)
+    if x1 == x0 and x0 == math.floor(x0):
+        return _steps(cost, x0, y0, x1, y1, 2, out_ix, out_iy, out_len, span)
+    return _steps(cost, x0, y0, x1, y1, None, out_ix, out_iy, out_len, span)
 
 
 @njit(cache=True, nogil=True)
-def _steps(cost, x0, y0, x1, y1, edge, out_ix, out_iy, out_len):
-    """The stepping loop of :func:`_walk` for a non-degenerate on-map segment (snapped)."""
+def _steps(cost, x0, y0, x1, y1, edge, out_ix, out_iy, out_len, span):
+    """The stepping loop of :func:`_walk` for a non-degenerate on-map segment (snapped).
+
+    ``span`` is None, or (for :func:`_walk_span`) a float64 array of 6 that receives the first
+    blocked stretch instead of the integral being returned (see :func:`_span_add`); the piece
+    parameters ``t`` of this walk map to ``span[3] + t * span[4]`` there.
+    """
     dx = x1 - x0
     dy = y1 - y0
     length = math.sqrt(dx * dx + dy * dy)
@@ -284,11 +305,17 @@ def _steps(cost, x0, y0, x1, y1, edge, out_ix, out_iy, out_len):
             c = _edge_cost(cost, ix, iy, edge)
         t = 1.0 if last else min(tx, ty)
         if c == _INF:
-            if out_len is None:
+            if span is not None:
+                _span_add(span, t_prev, t)
+            elif out_len is None:
                 return _INF, n + 1
             blocked = True
         else:
             acc += c * (t - t_prev)
+            if span is not None:
+                if span[1] >= 0.0 and t > t_prev:
+                    span[5] = 1.0  # a free piece: the first blocked stretch has ended
+                    return _INF, n + 1
         if out_len is not None:
             if n >= cap:
                 return (_INF if blocked else acc * length), -2
@@ -308,7 +335,9 @@ def _steps(cost, x0, y0, x1, y1, edge, out_ix, out_iy, out_len):
             # Crossing an x line; along a horizontal grid line, that point is a corner.
             if edge is not None:
                 if pinch_corner(cost, ix + ox, iy) != 0:
-                    if out_len is None:
+                    if span is not None:
+                        _span_add(span, t_prev, t_prev)
+                    elif out_len is None:
                         return _INF, n
                     blocked = True
             ix += sx
@@ -317,7 +346,9 @@ def _steps(cost, x0, y0, x1, y1, edge, out_ix, out_iy, out_len):
         elif ty + tol_t < tx:
             if edge is not None:
                 if pinch_corner(cost, ix, iy + oy) != 0:
-                    if out_len is None:
+                    if span is not None:
+                        _span_add(span, t_prev, t_prev)
+                    elif out_len is None:
                         return _INF, n
                     blocked = True
             iy += sy
@@ -327,7 +358,9 @@ def _steps(cost, x0, y0, x1, y1, edge, out_ix, out_iy, out_len):
             # Both lines at once: the segment passes through the corner (ix + ox, iy + oy) into
             # the diagonal cell, never entering the two side cells.
             if pinch_corner(cost, ix + ox, iy + oy) != 0:
-                if out_len is None:
+                if span is not None:
+                    _span_add(span, t_prev, t_prev)
+                elif out_len is None:
                     return _INF, n
                 blocked = True
             ix += sx
@@ -340,6 +373,95 @@ def _steps(cost, x0, y0, x1, y1, edge, out_ix, out_iy, out_len):
     if blocked:
         return _INF, n
     return acc * length, n
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _span_add(span, ta, tb):
+    """Add the blocked part ``[ta, tb]`` of a walk to the first blocked stretch kept in ``span``.
+
+    ``span`` is ``[t_lo, a, b, u0, du, closed]``: a walk's parameter ``t`` is the segment's
+    ``u0 + t du``; only the blocked parts reaching beyond ``t_lo`` count (one that starts at or
+    after it, a single point included), cut to begin at ``t_lo``. The stretch is ``[a, b]``
+    (``a < 0``: none yet); the walk sets ``closed`` when a free piece ends it. Blocked parts come
+    in order and touch until then, so adding one only moves ``b``.
+    """
+    a = span[3] + ta * span[4]
+    b = span[3] + tb * span[4]
+    if b > span[0] or a >= span[0]:
+        if span[1] < 0.0:
+            span[1] = max(a, span[0])
+        span[2] = b
+
+
+@njit(cache=True, nogil=True)
+def _walk_span(cost, x0, y0, x1, y1, t_lo, span):
+    """The first blocked stretch of the segment from parameter ``t_lo`` on (written to ``span``).
+
+    The same walk and rules as :func:`segment_cost`, but the part of the segment off the map is
+    a blocked stretch like any other (the walk covers the part on it). On return ``span[1]`` is
+    where the stretch begins (-1: none at or after ``t_lo``), ``span[2]`` where it ends and
+    ``span[5]`` is 1 if the segment is free again after it, 0 if it stays blocked to its end;
+    parameters run over ``[0, 1]`` along the segment.
+    """
+    ny, nx = cost.shape
+    x0 = snap(x0)
+    y0 = snap(y0)
+    x1 = snap(x1)
+    y1 = snap(y1)
+    span[0] = t_lo
+    span[1] = -1.0
+    span[2] = -1.0
+    span[3] = 0.0
+    span[4] = 1.0
+    span[5] = 0.0
+    on0 = 0.0 <= x0 <= nx and 0.0 <= y0 <= ny
+    on1 = 0.0 <= x1 <= nx and 0.0 <= y1 <= ny
+    dx = x1 - x0
+    dy = y1 - y0
+    if dx == 0.0 and dy == 0.0:
+        if not on0 or _point_blocked(cost, x0, y0):
+            _span_add(span, 0.0, 0.0)
+        return
+    # The part on the map, [u0, u1] (Liang-Barsky clipping; the map is convex).
+    u0 = 0.0
+    u1 = 1.0
+    if not (on0 and on1):
+        if not (abs(x0) < 1e15 and abs(y0) < 1e15 and abs(x1) < 1e15 and abs(y1) < 1e15):
+            u1 = -1.0  # NaN or huge: all off the map
+        for axis in range(2):
+            p0 = x0 if axis == 0 else y0
+            d = dx if axis == 0 else dy
+            hi = nx if axis == 0 else ny
+            if d == 0.0:
+                if not 0.0 <= p0 <= hi:
+                    u1 = -1.0
+            else:
+                ua = (0.0 - p0) / d
+                ub = (hi - p0) / d
+                u0 = max(u0, min(ua, ub))
+                u1 = min(u1, max(ua, ub))
+    if u0 >= u1:
+        _span_add(span, 0.0, 1.0)
+        return
+    if u0 > 0.0:
+        _span_add(span, 0.0, u0)
+    ax, ay, bx, by = x0, y0, x1, y1
+    if u0 > 0.0:
+        ax = snap(min(max(x0 + u0 * dx, 0.0), nx))
+        ay = snap(min(max(y0 + u0 * dy, 0.0), ny))
+    if u1 < 1.0:
+        bx = snap(min(max(x0 + u1 * dx, 0.0), nx))
+        by = snap(min(max(y0 + u1 * dy, 0.0), ny))
+    if ax != bx or ay != by:
+        span[3] = u0
+        span[4] = u1 - u0
+        _dispatch(cost, ax, ay, bx, by, None, None, None, span)
+        span[3] = 0.0
+        span[4] = 1.0
+        if span[5] != 0.0:
+            return
+    if u1 < 1.0:
+        _span_add(span, u1, 1.0)
 
 
 @njit(cache=True, nogil=True)
@@ -497,3 +619,105 @@ def polyline_cost(cost, xs, ys):
 def polyline_blocked(cost, xs, ys):
     """True if :func:`polyline_cost` is ``+inf``."""
     return _polyline(cost, xs, ys) == _INF
+
+
+@njit(cache=True, nogil=True)
+def polyline_first_blocked(cost, xs, ys, s, s_from):
+    """The first blocked stretch of a polyline at or after arc length ``s_from``.
+
+    The same walk and the same rules as :func:`polyline_cost` (the vertex rule at pinch corners
+    included), so the polyline has a blocked stretch (from ``s_from = s[0]``) exactly when
+    :func:`polyline_cost` is ``+inf``. Every segment is first tested as :func:`segment_cost`
+    does; only a blocked one is walked again to find where its blocked part lies.
+
+    Parameters
+    ----------
+    cost : ndarray of float64, shape (ny, nx)
+    xs, ys : ndarray of float64, shape (N,)
+        Vertices in cell units.
+    s : ndarray of float64, shape (N,)
+        Arc length at each vertex (any unit, non-decreasing); positions inside a segment are
+        interpolated linearly.
+    s_from : float
+        Blocked parts that end before ``s_from`` are ignored; one that straddles it begins
+        there.
+
+    Returns
+    -------
+    status : int
+        0 if nothing is blocked at or after ``s_from``; 1 if a blocked stretch begins at ``s_in``
+        and the polyline is free again after ``s_out``; 2 if it stays blocked to its end.
+    s_in, s_out : float
+        Where the stretch begins and ends (``s_out = s[N-1]`` for status 2; 0, 0 for status 0).
+        A stretch may be a single point (``s_in == s_out``: through a pinch corner).
+    """
+    ny, nx = cost.shape
+    n = xs.shape[0]
+    if n == 0:
+        return 0, 0.0, 0.0
+    span = np.empty(6)
+    is_open = False
+    s_in = 0.0
+    have_dir = False
+    ax = 0.0
+    ay = 0.0
+    px = snap(xs[0])
+    py = snap(ys[0])
+    sp = s[0]
+    for i in range(1, n):
+        qx = snap(xs[i])
+        qy = snap(ys[i])
+        sq = s[i]
+        bx = qx - px
+        by = qy - py
+        if bx == 0.0 and by == 0.0:
+            continue
+        if sq >= s_from:
+            if (
+                not is_open
+                and have_dir
+                and sp >= s_from
+                and 0.0 <= px <= nx
+                and 0.0 <= py <= ny
+                and px == math.floor(px)
+                and py == math.floor(py)
+            ):
+                m = pinch_corner(cost, int(px), int(py))
+                if m != 0 and vertex_crosses_pinch(m, ax, ay, bx, by):
+                    is_open = True
+                    s_in = sp
+            ds = sq - sp
+            c, _ = _walk(cost, px, py, qx, qy, None, None, None)
+            if is_open:
+                if c != _INF:
+                    return 1, s_in, sp
+                _walk_span(cost, px, py, qx, qy, 0.0, span)
+                if span[1] != 0.0:  # free where it leaves the vertex: the stretch ended there
+                    return 1, s_in, sp
+                if span[5] != 0.0:
+                    return 1, s_in, sp + span[2] * ds
+            elif c == _INF:
+                t_lo = 0.0
+                if s_from > sp and ds > 0.0:
+                    t_lo = min((s_from - sp) / ds, 1.0)
+                _walk_span(cost, px, py, qx, qy, t_lo, span)
+                if span[1] >= 0.0:
+                    s_in = max(sp + span[1] * ds, s_from)
+                    if span[5] != 0.0:
+                        return 1, s_in, max(sp + span[2] * ds, s_in)
+                    is_open = True
+        have_dir = True
+        ax = bx
+        ay = by
+        px = qx
+        py = qy
+        sp = sq
+    if not have_dir:
+        # Every point is the same: a single point, blocked when it lies in the obstacle set.
+        c, _ = _walk(cost, px, py, px, py, None, None, None)
+        if c == _INF and s[n - 1] >= s_from:
+            return 2, s[n - 1], s[n - 1]
+        return 0, 0.0, 0.0
+    if is_open:
+        return 2, s_in, s[n - 1]
+    return 0, 0.0, 0.0

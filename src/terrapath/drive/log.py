@@ -49,11 +49,18 @@ class ReplanRecord:
     latency_s : float
         Simulated time until the new path was adopted (the latency model's value), seconds.
     method : str
-        ``"<replanner>/<planning method>"``, e.g. ``"local/astar"`` or ``"incremental/astar"``.
+        The planning method that ran, e.g. ``"steering-lattice"``.
     reason : str
         Why: ``"blocked"`` (the path ahead crosses a newly known obstacle) or ``"off-course"``.
     status : str
         The planning status (``"exact"``, ``"no_path"``...).
+    replanner : str
+        The re-planner asked: ``"local"``, ``"full"`` or ``"incremental"``.
+    fallback : str
+        ``"full"`` when the re-planner's own step failed and a full re-plan of the same method
+        from the vehicle's pose ran instead; ``""`` otherwise.
+    fallback_reason : str
+        Why it fell back (empty without a fallback).
     """
 
     time: float
@@ -62,6 +69,9 @@ class ReplanRecord:
     method: str
     reason: str
     status: str
+    replanner: str = ""
+    fallback: str = ""
+    fallback_reason: str = ""
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -71,7 +81,29 @@ class ReplanRecord:
             "method": self.method,
             "reason": self.reason,
             "status": self.status,
+            "replanner": self.replanner,
+            "fallback": self.fallback,
+            "fallback_reason": self.fallback_reason,
         }
+
+    @classmethod
+    def from_dict(cls, rec: dict[str, Any]) -> ReplanRecord:
+        """A record from :meth:`to_dict`'s mapping, or from a log written before ``replanner``.
+
+        Older logs wrote ``method`` as ``"<replanner>/<method>"`` (``"local-fallback/astar"``
+        for a local re-plan that fell back to a full one).
+
+        >>> r = ReplanRecord.from_dict({"time": 1.0, "elapsed_s": 0.01, "latency_s": 0.0,
+        ...     "method": "local-fallback/astar", "reason": "blocked", "status": "exact"})
+        >>> r.method, r.replanner, r.fallback
+        ('astar', 'local', 'full')
+        """
+        rec = dict(rec)
+        if "replanner" not in rec and "/" in str(rec.get("method", "")):
+            tag, rec["method"] = str(rec["method"]).split("/", 1)
+            rec["replanner"] = tag.removesuffix("-fallback")
+            rec["fallback"] = "full" if tag.endswith("-fallback") else ""
+        return cls(**rec)
 
 
 def _encode_grid(grid: GridMap) -> dict[str, Any]:
@@ -100,8 +132,9 @@ class DriveLog:
     reason : str
         Why the drive ended (e.g. why the goal became unreachable); ``""`` when reached.
     collisions : int
-        Time steps at which the body rectangle met a lethal cell of the true map (the drive
-        stops at the first: outcome ``collision``).
+        Collisions the vehicle drove into: time steps at which the body rectangle met a lethal
+        cell of the true map while moving, or a static obstacle at any speed (the drive stops
+        at the first: outcome ``collision``).
     drive_time_s : float
         Simulated time at the end, seconds.
     distance_m : float
@@ -133,6 +166,10 @@ class DriveLog:
     seed : int
     options : dict
         The options used, as plain data.
+    collisions_caused_by_others : int
+        Times a moving obstacle walked into the vehicle while it stood still (slower than
+        ``DriveOptions.standstill_mps``); each contact counts once. The drive goes on (the
+        vehicle holds still until the contact ends), so these do not end it.
     """
 
     outcome: str
@@ -154,6 +191,7 @@ class DriveLog:
     replanner: str = ""
     seed: int = 0
     options: dict[str, Any] = field(default_factory=dict)
+    collisions_caused_by_others: int = 0
 
     def __post_init__(self) -> None:
         if self.outcome not in OUTCOMES:
@@ -177,6 +215,7 @@ class DriveLog:
         return (
             f"{self.outcome}{why}: {self.drive_time_s:.1f} s, {self.distance_m:.1f} m, "
             f"{len(self.replans)} re-plans (worst {self.max_replan_s * 1e3:.2f} ms), {self.collisions} collisions"
+            f", {self.collisions_caused_by_others} caused by others"
         )
 
     # ------------------------------------------------------------------ JSON lines
@@ -190,6 +229,7 @@ class DriveLog:
             "outcome": self.outcome,
             "reason": self.reason,
             "collisions": self.collisions,
+            "collisions_caused_by_others": self.collisions_caused_by_others,
             "drive_time_s": self.drive_time_s,
             "distance_m": self.distance_m,
             "scenario": self.scenario,
@@ -267,7 +307,7 @@ class DriveLog:
             elif kind == "step":
                 steps.append(rec)
             elif kind == "replan":
-                replans.append(ReplanRecord(**rec))
+                replans.append(ReplanRecord.from_dict(rec))
             elif kind == "event":
                 events.append(rec)
             elif kind == "path":
@@ -308,6 +348,7 @@ class DriveLog:
             replanner=header["replanner"],
             seed=header["seed"],
             options=header["options"],
+            collisions_caused_by_others=header.get("collisions_caused_by_others", 0),
         )
 
 

@@ -41,7 +41,7 @@ from ..config import (
     validate_options,
 )
 from ..errors import InvalidParameter
-from ..search.registry import INCREMENTAL_METHODS
+from ..search.registry import INCREMENTAL_METHODS, get_method
 
 __all__ = [
     "OPTION_GROUPS",
@@ -52,12 +52,56 @@ __all__ = [
     "SensorOptions",
     "SpeedOptions",
     "TrackerOptions",
+    "check_replanner",
+    "default_replanner",
     "validate_drive_section",
 ]
 
 #: Names accepted by ``drive(replanner=...)``.
 REPLANNERS = ("local", "full", "incremental")
 _REPLANNER = Spec(str, choices=REPLANNERS)
+
+
+def default_replanner(method: str) -> str:
+    """The re-planner a drive of ``method`` uses when neither the caller nor the scenario names one.
+
+    ``incremental`` where the method has an incremental planner (the registry's
+    ``Method.replanners``), else ``full``.
+
+    >>> default_replanner("astar"), default_replanner("steering-lattice")
+    ('incremental', 'full')
+    """
+    return get_method(method).default_replanner
+
+
+def check_replanner(
+    method: str, replanner: Any, incremental_method: str | None = None, what: str = "replanner"
+) -> str:
+    """``replanner`` checked against what ``method`` supports (the registry); returns it.
+
+    ``incremental_method`` (:attr:`ReplanOptions.incremental_method`) is the caller's explicit
+    choice of incremental planner, which makes ``incremental`` valid for any method.
+
+    Raises
+    ------
+    InvalidParameter
+        An unknown re-planner, or one ``method`` does not support (naming the method and the
+        re-planners that support it).
+
+    >>> check_replanner("hybrid-astar", "incremental")
+    Traceback (most recent call last):
+    ...
+    terrapath.errors.InvalidParameter: replanner: 'incremental' cannot drive method 'hybrid-astar' (it has no incremental planner); its re-planners are local, full (or set replan.incremental_method to re-plan with D* Lite / Field D* instead)
+    """
+    name = _REPLANNER.check(what, replanner)
+    record = get_method(method)
+    if name in record.replanners or (name == "incremental" and incremental_method is not None):
+        return name
+    raise InvalidParameter(
+        f"{what}: {name!r} cannot drive method {method!r} (it has no incremental planner); "
+        f"its re-planners are {', '.join(record.replanners)} (or set "
+        f"replan.incremental_method to re-plan with D* Lite / Field D* instead)"
+    )
 
 
 def _set(obj: Any, name: str, value: Any) -> None:
@@ -259,11 +303,16 @@ class ReplanOptions:
         while it tracks a cell path, keeps clear of obstacles. Car-like planners plan on the map
         inflated by the margin alone (they check the body themselves).
     incremental_method : {"astar", "field-dstar"} or None, default None
-        Method of the incremental re-planner; ``None``: ``field-dstar`` when the scenario's
-        planner is ``field-dstar``, else ``astar``.
+        Incremental planner of the ``incremental`` re-planner; ``None``: the drive's method's
+        own (the registry's ``Method.incremental``: D* Lite for ``astar`` and ``astar-smooth``,
+        which then applies its shortcut step, incremental Field D* for ``field-dstar``). A
+        method without one cannot be driven by ``incremental`` unless this names one, and then
+        the re-plans are that planner's (``DriveLog.replans[i].method`` says so).
     method : str or None, default None
-        Planning method of the local and full re-planners (and the initial plan); ``None``: the
-        scenario's ``planner.method``.
+        Planning method of the drive (the initial plan and every re-plan); ``None``: the
+        scenario's ``planner.method``. Without a re-planner named by the caller or the
+        scenario's ``drive.replanner``, a drive uses ``incremental`` where the method supports
+        it and ``full`` otherwise (:func:`default_replanner`).
     kinematic_start : bool, default True
         For point-robot planners, block (for that query only) the cells inside the vehicle's
         two turning circles and behind it at the start of each query, so that a re-planned path
@@ -323,6 +372,18 @@ class DriveOptions:
         Reversing speed of the recovery (> 0).
     max_recoveries : int, default 5
         After this many recoveries the drive ends ``unreachable`` (stuck).
+    predict_margin_s : float, default 2.0
+        Moving obstacles: the tracked obstacles' swept region is predicted over the vehicle's
+        stopping time (speed / ``failsafe_decel_mps2``) plus this margin, seconds; the vehicle
+        slows or stops so that its body stays out of it.
+    moving_clearance_m : float, default 0.3
+        Moving obstacles: extra gap kept between the body and their predicted region, metres.
+    yield_replan_s : float, default 3.0
+        Moving obstacles: after this long held at a standstill by one, re-plan (the re-plan
+        goes round its seen cells), seconds.
+    standstill_mps : float, default 0.1
+        A collision with a moving obstacle while the vehicle is slower than this (m/s) is one
+        the obstacle caused (``DriveLog.collisions_caused_by_others``), not a drive into it.
     """
 
     dt_s: float = option(0.1, gt=0)
@@ -338,6 +399,10 @@ class DriveOptions:
     recovery_backup_m: float = option(2.0, ge=0.0)
     recovery_speed_mps: float = option(0.5, gt=0)
     max_recoveries: int = option(5, ge=0)
+    predict_margin_s: float = option(2.0, ge=0.0)
+    moving_clearance_m: float = option(0.3, ge=0.0)
+    yield_replan_s: float = option(3.0, gt=0)
+    standstill_mps: float = option(0.1, ge=0.0)
 
     def __post_init__(self) -> None:
         validate_options(self)

@@ -31,13 +31,15 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..config import options_from
 from ..errors import GoalBlocked, OutOfBounds, StartBlocked, TerrapathError
 from ..maps.costmap import inflate
 from ..maps.grid import GridMap
+from ..path.metrics import first_blocked
 from ..search.planner import plan
-from ..search.registry import CAR_LIKE_METHODS, METHODS
+from ..search.registry import CAR_LIKE_METHODS, get_method
 from ..types import PointLike
-from .options import ReplanOptions
+from .options import ReplanOptions, check_replanner
 from .tracker import TrackPath
 
 if TYPE_CHECKING:
@@ -220,36 +222,66 @@ def find_blocked(
 ) -> tuple[float, float | None] | None:
     """The first blocked stretch of ``path`` after arc length ``s_from`` (the report's obstacle_scan).
 
-    The path is sampled every quarter cell; a sample is blocked when its cell is lethal on the
-    planning map, except for known-free cells within ``exempt_radius_m`` of ``exempt_xy`` (the
-    vehicle's own surroundings) and off-map samples count as blocked.
+    "Blocked" is decided by :func:`terrapath.path.metrics.first_blocked` on the planning map:
+    the rule of ``path_cost`` (docs/conventions.md, Cost), so a path the planner returned as
+    finite on that map is not blocked here, an edge beside one lethal cell included. The
+    vehicle's own surroundings are exempt as they are for planning
+    (:meth:`PlanningMap.grid_from`): known-free cells whose centre lies within
+    ``exempt_radius_m`` of ``exempt_xy`` count as free even where the inflation made them lethal.
+
+    Parameters
+    ----------
+    path : TrackPath
+    s_from : float
+        Arc length (metres) from which to look: the vehicle's progress.
+    lethal : ndarray (ny, nx)
+        The planning map: its float64 costs (``inf`` lethal, :attr:`PlanningMap.cost`) or its
+        boolean lethal mask.
+    grid : GridMap
+        The map's geometry.
+    known_lethal : ndarray of bool (ny, nx)
+        Lethal cells of the known (not inflated) map.
+    exempt_xy : (float, float)
+    exempt_radius_m : float
 
     Returns
     -------
     (s_in, s_out) or None
-        Arc lengths (metres) where the path enters the blocked part and first leaves it again
+        Arc lengths (metres) where the path enters the blocked part and where it is free again
         (``s_out`` None when it stays blocked to the end); None when the path ahead is clear.
     """
-    step = 0.25 * grid.resolution
     if s_from >= path.length:
         return None
-    s = np.arange(s_from, path.length, step)
-    s = np.append(s, path.length)
-    x = np.interp(s, path.s, path.xy[:, 0])
-    y = np.interp(s, path.s, path.xy[:, 1])
-    c = grid.world_to_cells(np.stack([x, y], axis=-1))
-    ix, iy = c[:, 0], c[:, 1]
-    off = (ix < 0) | (iy < 0) | (ix >= grid.nx) | (iy >= grid.ny)
-    ixc, iyc = np.clip(ix, 0, grid.nx - 1), np.clip(iy, 0, grid.ny - 1)
-    blocked = lethal[iyc, ixc] | off
-    near = (x - exempt_xy[0]) ** 2 + (y - exempt_xy[1]) ** 2 <= exempt_radius_m**2
-    blocked &= ~(near & ~known_lethal[iyc, ixc] & ~off)
-    if not blocked.any():
-        return None
-    i = int(np.argmax(blocked))
-    free_after = np.flatnonzero(~blocked[i:])
-    s_out = None if free_after.size == 0 else float(s[i + free_after[0]])
-    return float(s[i]), s_out
+    cost = _exempt_surroundings(lethal, grid, known_lethal, exempt_xy, exempt_radius_m)
+    return first_blocked(grid, path.xy, s_from, cost=cost, arc_length=path.s)
+
+
+def _exempt_surroundings(
+    lethal: np.ndarray,
+    grid: GridMap,
+    known_lethal: np.ndarray,
+    xy: tuple[float, float],
+    radius_m: float,
+) -> np.ndarray:
+    """``lethal`` (costs or mask) with the known-free cells whose centre is within ``radius_m`` of
+    ``xy`` made free: the array itself if there are none, else a copy."""
+    gx, gy = grid.world_to_grid(xy)
+    r = grid.metres_to_cells(radius_m)
+    x0, x1 = max(0, math.floor(gx - r)), min(grid.nx, math.floor(gx + r) + 1)
+    y0, y1 = max(0, math.floor(gy - r)), min(grid.ny, math.floor(gy + r) + 1)
+    if x0 >= x1 or y0 >= y1:
+        return lethal
+    ix = np.arange(x0, x1) + 0.5 - gx
+    iy = np.arange(y0, y1) + 0.5 - gy
+    win = lethal[y0:y1, x0:x1]
+    win_lethal = win if win.dtype == np.bool_ else np.isinf(win)
+    free = win_lethal & ~known_lethal[y0:y1, x0:x1]
+    free &= ix[None, :] ** 2 + iy[:, None] ** 2 <= r * r
+    if not free.any():
+        return lethal
+    out = np.array(lethal)
+    out[y0:y1, x0:x1][free] = False if out.dtype == np.bool_ else 1.0
+    return out
 
 
 # ---------------------------------------------------------------------- jobs and outcomes
@@ -297,11 +329,18 @@ class ReplanOutcome:
     elapsed_s : float
         Measured wall time, seconds.
     method : str
-        ``"<replanner>/<method>"`` of the query that produced the path.
+        The planning method that ran (``"steering-lattice"``...).
     reason : str
         Why there is no path (empty on success).
     goal_blocked : bool
         The goal itself is lethal on the known map.
+    replanner : str
+        The re-planner that was asked (``"local"``, ``"full"``, ``"incremental"``).
+    fallback : str
+        ``"full"`` when that re-planner's own step failed and a full re-plan of the same method
+        from the vehicle's pose produced this outcome instead; ``""`` otherwise.
+    fallback_reason : str
+        Why it fell back (empty without a fallback).
     """
 
     xy: np.ndarray | None
@@ -310,6 +349,9 @@ class ReplanOutcome:
     method: str
     reason: str = ""
     goal_blocked: bool = False
+    replanner: str = ""
+    fallback: str = ""
+    fallback_reason: str = ""
 
 
 class _Base:
@@ -322,6 +364,8 @@ class _Base:
         self.planning = planning
         self.options = options
         self.method = options.method or scenario.planner.method
+        self.record = get_method(self.method, "replan.method")
+        check_replanner(self.method, self.name, options.incremental_method)
         self.car_like = self.method in CAR_LIKE_METHODS
         self.plan_options = (
             dict(scenario.planner.options) if self.method == scenario.planner.method else {}
@@ -384,17 +428,31 @@ class _Base:
             res, why = self._query(grid, start, goal, heading, goal_heading)
         return res, why
 
-    def full_from(self, job: ReplanJob, tag: str | None = None) -> ReplanOutcome:
-        """Plan from the vehicle's pose to the goal on the job's snapshot."""
+    def full_from(self, job: ReplanJob, fallback_reason: str = "") -> ReplanOutcome:
+        """Plan with the method from the vehicle's pose to the goal on the job's snapshot.
+
+        With ``fallback_reason`` this full re-plan stands in for the re-planner's own step,
+        which failed for that reason; the outcome records it as a fallback.
+        """
         t0 = time.perf_counter()
         x, y, yaw = job.pose
         res, why = self._masked_query(job, (x, y), yaw, self.goal, self.scenario.goal_heading)
         elapsed = time.perf_counter() - t0
-        method = f"{tag or self.name}/{self.method}"
         status = "no_path" if res is None else str(res.status)
+        out = ReplanOutcome(
+            None,
+            status,
+            elapsed,
+            self.method,
+            replanner=self.name,
+            fallback="full" if fallback_reason else "",
+            fallback_reason=fallback_reason,
+        )
         if why:
-            return ReplanOutcome(None, status, elapsed, method, why, self._goal_lethal(job))
-        return ReplanOutcome(_prepend((x, y), res.path.xy), status, elapsed, method)
+            out.reason, out.goal_blocked = why, self._goal_lethal(job)
+        else:
+            out.xy = _prepend((x, y), res.path.xy)
+        return out
 
     def _goal_lethal(self, job: ReplanJob) -> bool:
         ix, iy = self.planning.geometry.world_to_cell(*self.goal)
@@ -402,7 +460,7 @@ class _Base:
 
     def initial(self, job: ReplanJob) -> ReplanOutcome:
         """The initial plan, from the start pose."""
-        return self.full_from(job, "initial")
+        return self.full_from(job)
 
     def replan(self, job: ReplanJob) -> ReplanOutcome:  # pragma: no cover - abstract
         raise NotImplementedError
@@ -477,7 +535,7 @@ class LocalReplanner(_Base):
 
     def replan(self, job: ReplanJob) -> ReplanOutcome:
         if job.reason != "blocked" or job.blocked is None:
-            return self.full_from(job)
+            return self.full_from(job)  # off course (or no blocked stretch): plan the whole way
         t0 = time.perf_counter()
         path = job.path
         a, b = self.section(job)
@@ -496,7 +554,7 @@ class LocalReplanner(_Base):
         res, why = self._masked_query(job, start, heading, goal, goal_heading)
         if why:
             # No way round locally: try the whole way from the vehicle before giving up.
-            out = self.full_from(job, "local-fallback")
+            out = self.full_from(job, f"local section: {why}")
             out.elapsed_s = time.perf_counter() - t0
             return out
         # Splice: [vehicle's point on the path] + old path to a + section + old path after b.
@@ -513,16 +571,20 @@ class LocalReplanner(_Base):
         if b is not None:
             parts.append(path.xy[path.s > b + self.node_m])
         xy = _drop_repeats(np.vstack(parts))
-        return ReplanOutcome(xy, str(res.status), time.perf_counter() - t0, f"local/{self.method}")
+        elapsed = time.perf_counter() - t0
+        return ReplanOutcome(xy, str(res.status), elapsed, self.method, replanner=self.name)
 
 
 class IncrementalReplanner(_Base):
-    """D* Lite (``astar``) or incremental Field D* (``field-dstar``) from the vehicle's pose.
+    """The method's incremental planner from the vehicle's pose (the registry's ``incremental``).
 
-    The planner keeps its search between re-plans and is told only the changed planning cells.
-    Its method is ``ReplanOptions.incremental_method``, else ``field-dstar`` for a ``field-dstar``
-    scenario and ``astar`` otherwise (the incremental planners are point-robot planners, so a
-    car-like scenario re-plans incrementally on the inflated map too).
+    D* Lite for ``astar``, incremental Field D* for ``field-dstar``, and for ``astar-smooth``
+    D* Lite's repaired path followed by the method's own shortcut step (the registry's
+    ``repair``, :func:`terrapath.search.smoothing.smooth_repaired_path`). The planner keeps its
+    search between re-plans and is told only the changed planning cells. A method without an
+    incremental planner raises :class:`InvalidParameter` unless the caller names one with
+    ``ReplanOptions.incremental_method``; the re-plans are then that planner's, and their
+    ``method`` says so.
     """
 
     name = "incremental"
@@ -531,43 +593,68 @@ class IncrementalReplanner(_Base):
         super().__init__(scenario, planning, options)
         from ..search.dstar_lite import IncrementalPlanner
 
-        method = options.incremental_method
-        if method is None:
-            # The method's own incremental planner (registry), else D* Lite on the cell graph.
-            record = METHODS.get(self.method)
-            method = (record.incremental if record is not None else None) or "astar"
+        own = self.record.incremental
+        method = options.incremental_method or own
+        assert method is not None  # check_replanner in _Base rejected the combination
         self.inc_method = method
+        # The planning method that runs: this method when its own incremental planner repairs
+        # it, else the incremental planner the caller asked for.
+        self.ran = self.method if method == own else method
+        self._repair = self.record.repair() if method == own and self.record.repair else None
         w = self.plan_options.get("heuristic_weight", 1.0) if self.method == method else 1.0
         self.inc = IncrementalPlanner(
             planning.grid(), goal=self.goal, method=method, heuristic_weight=w
         )
 
-    def _run(self, job: ReplanJob, tag: str) -> ReplanOutcome:
+    def _post(self, job: ReplanJob, xy: np.ndarray, start: tuple[float, float]) -> np.ndarray:
+        """The method's own post-processing of the repaired path (none for astar, field-dstar)."""
+        if self._repair is None:
+            return xy
+        grid = self._planned_grid(job)
+        opts: Any = options_from(self.record.options_class(), self.plan_options, "planner")
+        return self._repair(grid, xy, start, self.goal, opts)
+
+    def _run(self, job: ReplanJob) -> ReplanOutcome:
         t0 = time.perf_counter()
         for cells, costs in job.updates:
             self.inc.update(cells, costs)
         x, y, yaw = job.pose
-        method = f"{tag}/{self.inc_method}"
+        self._masked = None
         try:
             res = self._plan_masked(job, x, y, yaw)
-        except StartBlocked:
-            # The vehicle stands within the inflation of an obstacle: one plain query with its
-            # surroundings freed (the incremental search cannot start in a lethal cell).
-            out = self.full_from(job, f"{tag}-fallback")
+        except StartBlocked as exc:
+            # The vehicle stands within the inflation of an obstacle: one plain query of the
+            # method with its surroundings freed (the incremental search cannot start in a
+            # lethal cell).
+            out = self.full_from(job, f"incremental start blocked: {exc}")
             out.elapsed_s = time.perf_counter() - t0
             return out
         except TerrapathError as exc:
             return ReplanOutcome(
-                None, "no_path", time.perf_counter() - t0, method, str(exc), self._goal_lethal(job)
+                None,
+                "no_path",
+                time.perf_counter() - t0,
+                self.ran,
+                str(exc),
+                self._goal_lethal(job),
+                replanner=self.name,
             )
-        elapsed = time.perf_counter() - t0
         if not res.reached_goal or res.path is None:
             why = res.stats.get("reason", "") if isinstance(res.stats, dict) else ""
             why = why or f"no path from ({x:.1f}, {y:.1f}) to the goal: {res.status}"
+            elapsed = time.perf_counter() - t0
             return ReplanOutcome(
-                None, str(res.status), elapsed, method, why, self._goal_lethal(job)
+                None,
+                str(res.status),
+                elapsed,
+                self.ran,
+                why,
+                self._goal_lethal(job),
+                replanner=self.name,
             )
-        return ReplanOutcome(_prepend((x, y), res.path.xy), str(res.status), elapsed, method)
+        xy = _prepend((x, y), self._post(job, res.path.xy, (x, y)))
+        elapsed = time.perf_counter() - t0
+        return ReplanOutcome(xy, str(res.status), elapsed, self.ran, replanner=self.name)
 
     def _plan_masked(self, job: ReplanJob, x: float, y: float, yaw: float) -> Any:
         """``inc.plan``; with the start's kinematic mask when that path leaves sideways or back.
@@ -597,13 +684,27 @@ class IncrementalReplanner(_Base):
             res = self.inc.plan((x, y))
         finally:
             self.inc.update(cells, saved)
-        return res if res.reached_goal else first
+        if not res.reached_goal:
+            return first
+        self._masked = cells
+        return res
+
+    #: The kinematic-mask cells of the last plan, when its path was planned with them.
+    _masked: np.ndarray | None = None
+
+    def _planned_grid(self, job: ReplanJob) -> GridMap:
+        """The map the incremental planner's last path was found on (the mask included)."""
+        cost = job.snapshot[0]
+        if self._masked is not None:
+            cost = cost.copy()
+            cost[self._masked[:, 1], self._masked[:, 0]] = np.inf
+        return self.planning.geometry.with_cost(cost)
 
     def initial(self, job: ReplanJob) -> ReplanOutcome:
-        return self._run(job, "initial")
+        return self._run(job)
 
     def replan(self, job: ReplanJob) -> ReplanOutcome:
-        return self._run(job, "incremental")
+        return self._run(job)
 
 
 _REPLANNERS = {"local": LocalReplanner, "full": FullReplanner, "incremental": IncrementalReplanner}

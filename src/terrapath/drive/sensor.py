@@ -14,6 +14,10 @@
   lethal, cells in view that are free go back to their map cost. So a moving obstacle leaves only
   its last-seen cells, never a wall along its track (the report's 8.4, "overwrite the previous
   obstacle").
+* :class:`ObstacleTracker` -- what the vehicle knows of the moving obstacles: the sensor's
+  detections of them (:meth:`World.moving_detections`, cells in view only) matched into tracks,
+  a least-squares constant-velocity estimate per track, and the region each may sweep over a
+  horizon as a chain of discs (:meth:`ObstacleTracker.predict`, :func:`path_conflict`).
 """
 
 from __future__ import annotations
@@ -40,9 +44,22 @@ from ..maps.obstacles import (
 from .options import RouletteOptions, SensorOptions
 
 if TYPE_CHECKING:
+    from ..motion.vehicle import Vehicle
     from ..scenarios.loader import Scenario
 
-__all__ = ["MovingObstacle", "Roulette", "Sensor", "World", "moving_obstacles_of"]
+__all__ = [
+    "Detection",
+    "MovingObstacle",
+    "ObstacleTracker",
+    "Roulette",
+    "Sensor",
+    "Track",
+    "World",
+    "body_disc_gap",
+    "detections_from_cells",
+    "moving_obstacles_of",
+    "path_conflict",
+]
 
 
 class Sensor:
@@ -364,6 +381,386 @@ class World:
         self.known_cost[cy, cx] = c
         return np.stack([cx, cy], axis=-1), c
 
+    def moving_detections(self, ix: np.ndarray, iy: np.ndarray) -> list[Detection]:
+        """The moving obstacles in view: cells ``(ix, iy)`` in view that a moving obstacle covers
+        now (and no static one), grouped per obstacle (:func:`detections_from_cells`).
+
+        This is the sensor's object detection (a camera telling an animal from a rock); only
+        cells in view count, so a partly seen obstacle gives a partial detection.
+        """
+        if ix.size == 0 or not self.moving:
+            return []
+        sel = self.moving_lethal[iy, ix] & ~self.static_lethal[iy, ix]
+        return detections_from_cells(self.grid, ix[sel], iy[sel])
+
     def true_grid(self) -> GridMap:
         """The map with every obstacle that was ever present lethal."""
         return self.grid.with_cost(np.where(self.ever_lethal, np.inf, self.base_cost))
+
+
+# ---------------------------------------------------------------------- moving obstacles seen
+@dataclass(frozen=True)
+class Detection:
+    """One sighting of a moving obstacle: a disc that covers the cells seen.
+
+    Attributes
+    ----------
+    xy : (float, float)
+        Centre, world metres.
+    radius_m : float
+        Radius of a disc holding every seen cell of the obstacle, metres (>= 0).
+    """
+
+    xy: tuple[float, float]
+    radius_m: float
+
+
+def detections_from_cells(grid: GridMap, ix: np.ndarray, iy: np.ndarray) -> list[Detection]:
+    """Group seen cells into obstacles (8-connected) and give each as a :class:`Detection`.
+
+    The centre is the mean of the group's cell centres; the radius reaches the farthest
+    corner of any of its cells, so that the disc covers every cell the obstacle was seen in.
+
+    Parameters
+    ----------
+    grid : GridMap
+        Geometry.
+    ix, iy : ndarray of int
+        The seen cells (on the map).
+
+    Examples
+    --------
+    >>> g = GridMap(np.ones((10, 10)))
+    >>> [d.xy for d in detections_from_cells(g, np.array([2, 3, 7]), np.array([2, 2, 8]))]
+    [(3.0, 2.5), (7.5, 8.5)]
+    """
+    from scipy import ndimage
+
+    ix, iy = np.asarray(ix, np.int64), np.asarray(iy, np.int64)
+    if ix.size == 0:
+        return []
+    x0, y0 = int(ix.min()), int(iy.min())
+    mask = np.zeros((int(iy.max()) - y0 + 1, int(ix.max()) - x0 + 1), dtype=bool)
+    mask[iy - y0, ix - x0] = True
+    labels, n = ndimage.label(mask, structure=np.ones((3, 3), dtype=bool))
+    out = []
+    lab = labels[iy - y0, ix - x0]
+    for k in range(1, n + 1):
+        sel = lab == k
+        cx, cy = ix[sel] + 0.5, iy[sel] + 0.5  # cell centres, grid units
+        mx, my = float(cx.mean()), float(cy.mean())
+        reach = float(np.hypot(np.abs(cx - mx) + 0.5, np.abs(cy - my) + 0.5).max())
+        wx, wy = grid.grid_to_world((mx, my))
+        out.append(Detection((float(wx), float(wy)), float(grid.cells_to_metres(reach))))
+    return out
+
+
+class Track:
+    """One tracked moving obstacle: its sightings and a constant-velocity fit.
+
+    Attributes
+    ----------
+    id : int
+        Track number (in order of first sighting).
+    times, xy : list
+        Sighting times (seconds) and centres (metres), oldest first, within the fit window.
+    radius_m : float
+        Largest radius of the sightings in the window, metres.
+    velocity_mps : (float, float)
+        Least-squares velocity over the window (0 until the sightings span ``min_span_s``).
+    last_seen : float
+        Time of the latest sighting, seconds.
+    """
+
+    def __init__(self, id: int, t: float, det: Detection) -> None:
+        self.id = id
+        self.times: list[float] = [t]
+        self.xy: list[tuple[float, float]] = [det.xy]
+        self.radii: list[float] = [det.radius_m]
+        self.first_seen = t
+        self.last_seen = t
+        self.velocity_mps = (0.0, 0.0)
+        self.fitted = False
+        self._origin = det.xy  # the fit's position at t = last_seen
+
+    @property
+    def radius_m(self) -> float:
+        return max(self.radii)
+
+    def add(
+        self, t: float, det: Detection, window_s: float, min_span_s: float, memory_s: float
+    ) -> None:
+        """Record a sighting at ``t`` and refit the velocity over the last ``window_s``."""
+        self.times.append(t)
+        self.xy.append(det.xy)
+        self.radii.append(det.radius_m)
+        while self.times[0] < t - window_s:
+            del self.times[0], self.xy[0], self.radii[0]
+        self.last_seen = t
+        self.fit(min_span_s, memory_s)
+
+    def fit(self, min_span_s: float, memory_s: float) -> None:
+        """Weighted least-squares line ``p(t) = p0 + v (t - last_seen)`` through the sightings.
+
+        A sighting ``a`` seconds old weighs ``exp(-a / memory_s)``, so that a turn shows in the
+        estimate within about ``memory_s``.
+        """
+        ts = np.asarray(self.times) - self.last_seen
+        p = np.asarray(self.xy, dtype=np.float64)
+        if len(ts) < 2 or ts[-1] - ts[0] < min_span_s:
+            self.velocity_mps, self.fitted = (0.0, 0.0), False
+            self._origin = (float(p[-1, 0]), float(p[-1, 1]))
+            return
+        w = np.sqrt(np.exp(ts / memory_s)) if memory_s > 0 else np.ones_like(ts)
+        A = np.stack([np.ones_like(ts), ts], axis=-1) * w[:, None]
+        coef, *_ = np.linalg.lstsq(A, p * w[:, None], rcond=None)
+        self._origin = (float(coef[0, 0]), float(coef[0, 1]))
+        self.velocity_mps = (float(coef[1, 0]), float(coef[1, 1]))
+        self.fitted = True
+
+    def position_at(self, t: float) -> tuple[float, float]:
+        """Predicted centre at time ``t`` (seconds), constant velocity."""
+        dt = t - self.last_seen
+        return (
+            self._origin[0] + self.velocity_mps[0] * dt,
+            self._origin[1] + self.velocity_mps[1] * dt,
+        )
+
+    @property
+    def speed_mps(self) -> float:
+        return math.hypot(*self.velocity_mps)
+
+
+class ObstacleTracker:
+    """Tracks of the moving obstacles the sensor has seen, and their predicted swept region.
+
+    Each step's detections (:class:`Detection`, from the sensor's cone only) are matched to the
+    tracks by nearest predicted centre within a gate; an unmatched detection starts a track,
+    and a track not seen for ``timeout_s`` is dropped. A track's velocity is the least-squares
+    slope of its centres over the last ``window_s`` (so cell quantisation averages out), used
+    once the sightings span ``min_span_s`` (before that the track is taken as standing, with
+    the larger spread ``max_speed_mps``), and capped at ``max_speed_mps``.
+
+    The prediction over a horizon is a chain of discs along the constant-velocity track whose
+    radius grows with the time since the last sighting (``spread_mps``, plus, for the time it
+    has been out of view, its estimated speed but at least ``max_speed_mps / 2``, since it may
+    have turned): the region the obstacle may sweep over that horizon.
+
+    Parameters
+    ----------
+    window_s : float, default 3.0
+        Fit window, seconds.
+    min_span_s : float, default 1.0
+        Least time span of sightings before the velocity is trusted, seconds.
+    max_speed_mps : float, default 1.5
+        Fastest obstacle assumed, m/s: caps the estimate, sets the gate and the spread of a
+        young track.
+    spread_mps : float, default 0.2
+        Growth rate of the predicted radius once the velocity is fitted, m/s.
+    timeout_s : float, default 4.0
+        A track unseen this long is dropped, seconds.
+    memory_s : float, default 1.0
+        Time constant of the fit's weights (recent sightings count more), seconds; 0 weighs
+        the window evenly.
+
+    Examples
+    --------
+    >>> tr = ObstacleTracker()
+    >>> for k in range(21):                        # a walk east at 0.5 m/s, seen every 0.1 s
+    ...     tr.observe(0.1 * k, [Detection((10.0 + 0.05 * k, 5.0), 1.0)])
+    >>> [round(v, 6) for v in tr.tracks[0].velocity_mps]
+    [0.5, 0.0]
+    >>> [round(c, 6) for c in tr.tracks[0].position_at(4.0)]
+    [12.0, 5.0]
+    """
+
+    def __init__(
+        self,
+        window_s: float = 3.0,
+        min_span_s: float = 1.0,
+        max_speed_mps: float = 1.5,
+        spread_mps: float = 0.2,
+        timeout_s: float = 4.0,
+        memory_s: float = 1.0,
+    ) -> None:
+        for name, v in (
+            ("window_s", window_s),
+            ("min_span_s", min_span_s),
+            ("max_speed_mps", max_speed_mps),
+            ("spread_mps", spread_mps),
+            ("timeout_s", timeout_s),
+            ("memory_s", memory_s),
+        ):
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise InvalidParameter(path=(name,), value=v, expected="a finite number >= 0")
+        self.window_s = float(window_s)
+        self.min_span_s = float(min_span_s)
+        self.max_speed_mps = float(max_speed_mps)
+        self.spread_mps = float(spread_mps)
+        self.timeout_s = float(timeout_s)
+        self.memory_s = float(memory_s)
+        self.tracks: list[Track] = []
+        self._next_id = 0
+
+    def observe(self, t: float, detections: Sequence[Detection]) -> None:
+        """Add the detections of time ``t`` (seconds): match, start and drop tracks."""
+        self.tracks = [k for k in self.tracks if t - k.last_seen <= self.timeout_s]
+        free = list(self.tracks)
+        pairs = []
+        for j, d in enumerate(detections):
+            for k in free:
+                c = k.position_at(t)
+                gap = math.hypot(d.xy[0] - c[0], d.xy[1] - c[1])
+                gate = k.radius_m + d.radius_m + self.max_speed_mps * (t - k.last_seen) + 0.5
+                if gap <= gate:
+                    pairs.append((gap, j, k))
+        pairs.sort(key=lambda p: p[0])
+        used: set[int] = set()
+        taken: set[int] = set()
+        for _, j, k in pairs:
+            if j in used or k.id in taken:
+                continue
+            used.add(j)
+            taken.add(k.id)
+            k.add(t, detections[j], self.window_s, self.min_span_s, self.memory_s)
+        for j, d in enumerate(detections):
+            if j not in used:
+                self.tracks.append(Track(self._next_id, t, d))
+                self._next_id += 1
+        for k in self.tracks:  # cap the speed estimate
+            sp = k.speed_mps
+            if sp > self.max_speed_mps:
+                f = self.max_speed_mps / sp
+                k.velocity_mps = (k.velocity_mps[0] * f, k.velocity_mps[1] * f)
+
+    def discs_at(self, t_now: float, t: float) -> np.ndarray:
+        """One disc per track: where each may be at time ``t``, predicted at ``t_now``.
+
+        Returns
+        -------
+        ndarray, shape (K, 3)
+            ``(x, y, radius)``, metres (the disc of :meth:`predict` for ``tau = t - t_now``).
+        """
+        out = []
+        for k in self.tracks:
+            x, y = k.position_at(t)
+            out.append((x, y, self._radius(k, t_now, t - t_now)))
+        return np.array(out, dtype=np.float64).reshape(-1, 3)
+
+    def _radius(self, k: Track, t: float, tau: float) -> float:
+        spread = self.spread_mps if k.fitted else self.max_speed_mps
+        unseen = max(t - k.last_seen, 0.0)
+        turn = max(k.speed_mps, 0.5 * self.max_speed_mps)  # it may have turned unseen
+        return k.radius_m + spread * (unseen + tau) + turn * unseen
+
+    def predict(self, t: float, horizon_s: float) -> np.ndarray:
+        """Discs that hold every tracked obstacle from ``t`` to ``t + horizon_s``.
+
+        Returns
+        -------
+        ndarray, shape (K, 3)
+            ``(x, y, radius)`` in metres; consecutive discs of a track overlap, so their union
+            is the swept region. Empty (0, 3) without tracks.
+        """
+        out = []
+        h = max(float(horizon_s), 0.0)
+        for k in self.tracks:
+            dist = k.speed_mps * h
+            n = max(1, math.ceil(dist / max(0.5 * k.radius_m, 1e-3))) + 1
+            for tau in np.linspace(0.0, h, n):
+                x, y = k.position_at(t + tau)
+                out.append((x, y, self._radius(k, t, float(tau))))
+        return np.array(out, dtype=np.float64).reshape(-1, 3)
+
+
+def path_conflict(
+    path_xy: np.ndarray,
+    path_s: np.ndarray,
+    s_from: float,
+    s_to: float,
+    discs: np.ndarray,
+    clearance_m: float,
+    step_m: float,
+) -> float | None:
+    """First arc length in ``[s_from, s_to]`` where the path comes within reach of a disc.
+
+    A path point conflicts with disc ``(x, y, r)`` when it lies within ``r + clearance_m`` of
+    its centre (``clearance_m``: the body's half width plus a margin).
+
+    Parameters
+    ----------
+    path_xy, path_s : ndarray (N, 2) and (N,)
+        The path's points and their arc length, metres.
+    s_from, s_to : float
+        The stretch to check, metres.
+    discs : ndarray (K, 3)
+        ``(x, y, radius)`` from :meth:`ObstacleTracker.predict`.
+    clearance_m : float
+    step_m : float
+        Sampling step along the path, metres.
+
+    Returns
+    -------
+    float or None
+        The arc length of the first conflict, or None.
+
+    Examples
+    --------
+    >>> xy = np.array([[0.0, 0.0], [10.0, 0.0]]); s = np.array([0.0, 10.0])
+    >>> path_conflict(xy, s, 0.0, 10.0, np.array([[6.0, 1.0, 0.5]]), 0.5, 0.25)
+    6.0
+    """
+    if len(discs) == 0 or s_to <= s_from or len(path_s) < 2:
+        return None
+    s_to = min(s_to, float(path_s[-1]))
+    if s_to <= s_from:
+        return None
+    s = np.append(np.arange(s_from, s_to, step_m), s_to)
+    x = np.interp(s, path_s, path_xy[:, 0])
+    y = np.interp(s, path_s, path_xy[:, 1])
+    reach = discs[:, 2] + clearance_m
+    d2 = (x[:, None] - discs[None, :, 0]) ** 2 + (y[:, None] - discs[None, :, 1]) ** 2
+    hit = (d2 <= reach[None, :] ** 2).any(axis=1)
+    if not hit.any():
+        return None
+    return float(s[int(np.argmax(hit))])
+
+
+def body_disc_gap(pose: Sequence[float], vehicle: Vehicle, discs: np.ndarray) -> np.ndarray:
+    """Gap (metres) between the vehicle's body rectangle at ``pose`` and each disc.
+
+    Parameters
+    ----------
+    pose : (float, float, float)
+        Rear-axle pose ``(x, y, yaw)``.
+    vehicle : Vehicle
+        Its body: ``[-rear_overhang_m, length_m - rear_overhang_m]`` along the heading,
+        ``+/- width_m / 2`` across.
+    discs : ndarray (K, 3)
+        ``(x, y, radius)``.
+
+    Returns
+    -------
+    ndarray (K,)
+        Distance from the rectangle to each disc (negative: they overlap); ``[inf]`` without
+        discs.
+
+    Examples
+    --------
+    >>> from terrapath.motion.vehicle import Vehicle
+    >>> car = Vehicle(length_m=2.0, width_m=1.0, wheelbase_m=1.0, rear_overhang_m=0.5)
+    >>> body_disc_gap((0.0, 0.0, 0.0), car, np.array([[3.5, 0.0, 1.0], [0.0, 2.0, 0.5]])).tolist()
+    [1.0, 1.0]
+    """
+    if len(discs) == 0:
+        return np.array([math.inf])
+    x, y, yaw = (float(v) for v in pose)
+    assert vehicle.rear_overhang_m is not None
+    half_l = vehicle.length_m / 2.0
+    off = half_l - vehicle.rear_overhang_m  # body centre ahead of the rear axle
+    c, s = math.cos(yaw), math.sin(yaw)
+    dx, dy = discs[:, 0] - (x + off * c), discs[:, 1] - (y + off * s)
+    lx, ly = np.abs(c * dx + s * dy), np.abs(-s * dx + c * dy)
+    gx = np.maximum(lx - half_l, 0.0)
+    gy = np.maximum(ly - vehicle.width_m / 2.0, 0.0)
+    return np.hypot(gx, gy) - discs[:, 2]

@@ -18,8 +18,13 @@ Each step:
    (``v <= sqrt(a_lat / kappa)``, braking planned ahead), by the regulated tracker and by the
    approach to the goal; a failsafe brakes to a stop when the blocked part of the path is within
    the stopping distance and no new path is ready yet, and the vehicle resumes when one is;
+   the moving obstacles seen are tracked and the speed is capped (down to a stop, or a backing
+   away) so that the body keeps out of their predicted swept region
+   (:class:`_MovingObstacleMonitor`);
 6. the body rectangle is checked exactly against the *true* map (known, hidden, roulette and
-   moving obstacles); a collision ends the drive (outcome ``collision``).
+   moving obstacles); a collision ends the drive (outcome ``collision``), except a moving
+   obstacle walking into the standing vehicle, which is counted in
+   ``DriveLog.collisions_caused_by_others`` while the vehicle holds still until it has gone.
 
 The drive ends ``reached`` within ``goal_tolerance_m`` of the goal, ``unreachable`` (with the
 reason) when no path to the goal exists on the known map -- an obstacle on the goal included --,
@@ -64,10 +69,20 @@ from .options import (
     SpeedOptions,
     TrackerOptions,
     build_group,
+    check_replanner,
+    default_replanner,
     validate_drive_section,
 )
 from .replan import PlanningMap, ReplanJob, ReplanOutcome, find_blocked, make_replanner
-from .sensor import Roulette, Sensor, World, moving_obstacles_of
+from .sensor import (
+    ObstacleTracker,
+    Roulette,
+    Sensor,
+    World,
+    body_disc_gap,
+    moving_obstacles_of,
+    path_conflict,
+)
 from .tracker import Tracker, TrackPath
 
 if TYPE_CHECKING:
@@ -120,6 +135,181 @@ class _Pending:
             assert self.future is not None
             self.outcome = self.future.result()
         return self.outcome
+
+
+class _MovingObstacleMonitor:
+    """Keeps the body out of the region the seen moving obstacles may sweep (a safety monitor).
+
+    It tracks the moving obstacles the sensor reports (:class:`~.sensor.ObstacleTracker`) and
+    predicts their swept region over the vehicle's stopping time plus
+    ``DriveOptions.predict_margin_s``. When the path ahead of the body's front, within the
+    distance needed to stop from the nominal speed, comes within the body's half width plus
+    ``moving_clearance_m`` of that region, :meth:`speed_cap` limits the speed so that the
+    vehicle can still stop ``failsafe_margin_m`` short of it (0: brake now). The stretch beside
+    the body is not checked: an obstacle closing in from the side or behind is left behind by
+    driving on, not by stopping in its way.
+
+    Parameters
+    ----------
+    opts : DriveOptions
+    speed : SpeedOptions
+    nominal_mps : float
+        Cruise speed, m/s.
+    front_m : float
+        Rear axle to the front of the body, metres.
+    half_width_m : float
+        Half the body's width, metres.
+    resolution_m : float
+        Map resolution (the path is sampled every quarter cell), metres.
+    """
+
+    def __init__(
+        self,
+        opts: DriveOptions,
+        speed: SpeedOptions,
+        nominal_mps: float,
+        front_m: float,
+        half_width_m: float,
+        resolution_m: float,
+    ) -> None:
+        self.opts = opts
+        self.tracker = ObstacleTracker()
+        self.front_m = front_m
+        self.clearance_m = half_width_m + opts.moving_clearance_m
+        self.step_m = 0.25 * resolution_m
+        # How far ahead to look: enough to stop from the nominal speed at the normal deceleration.
+        self.scan_m = (
+            nominal_mps**2 / (2.0 * speed.decel_mps2)
+            + nominal_mps * opts.dt_s
+            + opts.failsafe_margin_m
+        )
+        self.decel = speed.decel_mps2
+        self.yielding = False  # an episode of yielding is under way (for the events)
+        self.held_since: float | None = None  # standstill forced by a moving obstacle, since
+        self.clear_since: float | None = None
+        self.conflict: tuple[float, np.ndarray] | None = None  # (arc length, discs) last found
+        self.waits = 0  # failed re-plans waited out in a row (wait_for_way)
+        self.retry_at = -math.inf  # no "blocked" re-plan request before this time
+
+    def observe(self, t: float, detections: Any) -> None:
+        """Feed the sensor's moving-obstacle detections of time ``t``."""
+        self.tracker.observe(t, detections)
+
+    def speed_cap(self, t: float, v: float, track: TrackPath, s_near: float) -> float | None:
+        """Largest speed that keeps the vehicle out of the predicted region; None if unlimited.
+
+        ``0.0`` means "brake to a stop now" (at ``failsafe_decel_mps2``).
+        """
+        self.conflict = None
+        if not self.tracker.tracks:
+            return None
+        o = self.opts
+        a = o.failsafe_decel_mps2
+        discs = self.tracker.predict(t, abs(v) / a + o.predict_margin_s)
+        s0 = s_near + self.front_m
+        s_c = path_conflict(
+            track.xy, track.s, s0, s0 + self.scan_m, discs, self.clearance_m, self.step_m
+        )
+        if s_c is None:
+            return None
+        self.conflict = (s_c - s0, discs)  # distance ahead of the body's front
+        d = s_c - s0 - o.failsafe_margin_m
+        stop = v * v / (2.0 * a) + v * o.dt_s
+        if d <= stop:
+            return 0.0
+        return math.sqrt(2.0 * self.decel * d)
+
+    def events(self, t: float, cap: float | None, v: float) -> list[tuple[str, dict[str, Any]]]:
+        """The events of this step: ``moving-obstacle-yield`` when an episode begins (the first
+        conflict), ``moving-obstacle-clear`` after one second without a conflict."""
+        out: list[tuple[str, dict[str, Any]]] = []
+        if cap is not None:
+            self.clear_since = None
+            if not self.yielding:
+                self.yielding = True
+                assert self.conflict is not None
+                out.append(
+                    (
+                        "moving-obstacle-yield",
+                        {
+                            "distance_m": self.conflict[0],
+                            "speed_mps": v,
+                            "tracks": [
+                                {
+                                    "id": k.id,
+                                    "xy": list(k.position_at(t)),
+                                    "velocity_mps": list(k.velocity_mps),
+                                }
+                                for k in self.tracker.tracks
+                            ],
+                        },
+                    )
+                )
+        elif self.yielding:
+            if self.clear_since is None:
+                self.clear_since = t
+            elif t - self.clear_since >= 1.0:
+                self.yielding = False
+                out.append(("moving-obstacle-clear", {}))
+        return out
+
+    def should_back_away(
+        self, t: float, pose: tuple[float, float, float], vehicle: Vehicle
+    ) -> bool:
+        """Whether the standing vehicle should back out of a tracked obstacle's way.
+
+        Over the time to back up ``recovery_backup_m`` at ``recovery_speed_mps`` plus
+        ``predict_margin_s``, the body (the exact rectangle) is compared, instant by instant,
+        with each obstacle's predicted disc then: yes when standing still lets an obstacle come
+        within ``moving_clearance_m`` and backing up keeps a wider gap (backing up along the
+        obstacle's own way, for example, does not).
+        """
+        if not self.tracker.tracks:
+            return False
+        o = self.opts
+        t_back = o.recovery_backup_m / o.recovery_speed_mps
+        stay, back = math.inf, math.inf
+        for tau in np.arange(0.0, t_back + o.predict_margin_s + 1e-9, 0.25):
+            discs = self.tracker.discs_at(t, t + tau)
+            d = min(tau, t_back) * o.recovery_speed_mps
+            behind = bicycle_step(pose, 0.0, -d, vehicle.wheelbase_m) if d > 0 else pose
+            stay = min(stay, float(body_disc_gap(pose, vehicle, discs).min()))
+            back = min(back, float(body_disc_gap(behind, vehicle, discs).min()))
+        return stay < o.moving_clearance_m and back > stay + 0.1
+
+    #: Consecutive failed re-plans waited out for moving obstacles before the drive gives up.
+    MAX_WAITS = 5
+
+    def wait_for_way(self, t: float, xy: Any) -> bool:
+        """Whether to wait out a failed re-plan: a tracked obstacle is within ``scan_m`` plus
+        its radius of the vehicle (its seen cells may be what closes the way), and fewer than
+        :attr:`MAX_WAITS` such waits ran in a row. Sets :attr:`retry_at` to ``yield_replan_s``
+        from now."""
+        if self.waits >= self.MAX_WAITS:
+            return False
+        near = any(
+            math.dist(k.position_at(t), (float(xy[0]), float(xy[1])))
+            <= k.radius_m + self.scan_m + self.front_m + self.clearance_m
+            for k in self.tracker.tracks
+        )
+        if not near:
+            return False
+        self.waits += 1
+        self.retry_at = t + self.opts.yield_replan_s
+        return True
+
+    def wants_replan(self, t: float, cap: float | None, v: float) -> bool:
+        """Whether a standstill forced by a moving obstacle has lasted ``yield_replan_s``."""
+        if cap != 0.0 or abs(v) >= max(self.opts.standstill_mps, 1e-6):
+            self.held_since = None
+            return False
+        if self.held_since is None:
+            self.held_since = t
+            return False
+        if t - self.held_since >= self.opts.yield_replan_s:
+            self.held_since = t  # at most one request per yield_replan_s
+            return True
+        return False
 
 
 class _Drive:
@@ -192,6 +382,11 @@ class _Drive:
         }
         self.distance = 0.0
         self.collisions = 0
+        self.collisions_by_others = 0
+        self.in_contact = False  # a moving obstacle touches the standing vehicle
+        self.moving = _MovingObstacleMonitor(
+            opts, speed, self.nominal, self.front_m, self.vehicle.width_m / 2.0, self.res
+        )
         self._truth_version = -1
         self._dirty = True
         self.executor: ThreadPoolExecutor | None = None
@@ -336,6 +531,34 @@ class _Drive:
 
     _known_grid: GridMap | None = None
 
+    def keep_clear_of_moving(self, s_near: float) -> float | None:
+        """Speed cap from the moving-obstacle monitor (None: none), with its events and, after
+        a standstill of ``yield_replan_s``, a re-plan request (reason ``moving-obstacle``)."""
+        assert self.track is not None
+        cap = self.moving.speed_cap(self.t, self.v, self.track, s_near)
+        for kind, data in self.moving.events(self.t, cap, self.v):
+            self.event(kind, **data)
+        if self.moving.wants_replan(self.t, cap, self.v) and self.pending is None:
+            self.event("moving-obstacle-replan")
+            self.request("moving-obstacle", s_near)
+        return cap
+
+    def hit_by_other(self, v_start: float) -> bool:
+        """Whether the collision now is one a moving obstacle caused: the vehicle stood (nearly)
+        still over the step and its body touches no static obstacle (only moving ones)."""
+        lim = self.opts.standstill_mps
+        if max(abs(v_start), abs(self.v)) >= lim or not self.world.moving:
+            return False
+        key = len(self.world.extra)
+        if self._static is None or self._static[0] != key:
+            self._static = (
+                key,
+                self.grid.with_cost(np.where(self.world.static_lethal, np.inf, 1.0)),
+            )
+        return not body_overlaps_lethal(self._static[1], self.vehicle, self.pose)
+
+    _static: tuple[int, GridMap] | None = None
+
     # ------------------------------------------------------------------ re-planning
     def request(self, reason: str, s_near: float) -> None:
         job = self.job(reason, s_near)
@@ -373,11 +596,26 @@ class _Drive:
         self.pending = None
         self.replans.append(
             ReplanRecord(
-                p.t_req, out.elapsed_s, ready - p.t_req, out.method, p.job.reason, out.status
+                p.t_req,
+                out.elapsed_s,
+                ready - p.t_req,
+                out.method,
+                p.job.reason,
+                out.status,
+                out.replanner,
+                out.fallback,
+                out.fallback_reason,
             )
         )
         if out.xy is None:
+            if not out.goal_blocked and self.moving.wait_for_way(self.t, self.pose[:2]):
+                # A moving obstacle's cells may close the way for a while: hold and try again.
+                self.event(
+                    "replan-failed-waiting", reason=out.reason, retry_at=self.moving.retry_at
+                )
+                return None
             return out.reason or "no path to the goal on the known map"
+        self.moving.waits = 0
         self.adopt(out.xy)
         if self.braking:
             self.braking = False
@@ -403,6 +641,8 @@ class _Drive:
         d_goal = self.track.length - cmd.s_near
         target = min(target, max(math.sqrt(2.0 * o.decel_mps2 * max(d_goal, 0.0)), o.min_speed_mps))
         decel = o.decel_mps2
+        if self.in_contact:  # a moving obstacle touches the body: stay still until it has gone
+            return cmd.steer_rad, 0.0, self.opts.failsafe_decel_mps2, cmd.cross_track_m
         if self.recovery_left > 0.0:
             return (
                 0.0,
@@ -410,8 +650,30 @@ class _Drive:
                 self.opts.failsafe_decel_mps2,
                 cmd.cross_track_m,
             )
+        cap = self.keep_clear_of_moving(cmd.s_near)
+        if cap is not None:
+            if (
+                cap <= 0.0
+                and self.v < 0.3
+                and self.pending is None
+                and self.moving.should_back_away(self.t, self.pose, self.vehicle)
+            ):
+                # Standing in the obstacle's way: back out of it (not counted as a recovery).
+                self.recovery_left = self.opts.recovery_backup_m
+                self.event("moving-obstacle-evade", x=self.pose[0], y=self.pose[1])
+                return (
+                    0.0,
+                    -self.opts.recovery_speed_mps,
+                    self.opts.failsafe_decel_mps2,
+                    cmd.cross_track_m,
+                )
+            if cap <= 0.0:
+                target, decel = 0.0, self.opts.failsafe_decel_mps2
+            else:
+                target = min(target, cap)
         if self.emergency():
-            if self.v < 0.3 and self.pending is None:
+            # Held for a moving obstacle: wait for it to pass rather than back up.
+            if self.v < 0.3 and self.pending is None and cap is None:
                 # Stopped and still unable to go on: back up straight, then re-plan (a recovery
                 # behaviour, like nav2's BackUp); give up after max_recoveries.
                 if self.recoveries >= self.opts.max_recoveries:
@@ -496,6 +758,7 @@ class _Drive:
                 w.add_obstacle(ob)
                 self.event("roulette", center=list(ob.center), size_m=ob.size)
         ix, iy = self.sensor.visible_cells(self.pose)
+        self.moving.observe(self.t, w.moving_detections(ix, iy))
         cells, costs = w.sense(ix, iy)
         if len(cells):
             self.changes.append((self.t, cells, costs))
@@ -510,7 +773,7 @@ class _Drive:
             self.blocked = find_blocked(
                 self.track,
                 s_near,
-                self.planning.lethal,
+                self.planning.cost,
                 self.grid,
                 w.known_lethal,
                 self.pose[:2],
@@ -531,7 +794,11 @@ class _Drive:
         )
         first = self.replanner.initial(start_job)
         self.event(
-            "initial-plan", method=first.method, status=first.status, elapsed_s=first.elapsed_s
+            "initial-plan",
+            method=first.method,
+            replanner=first.replanner,
+            status=first.status,
+            elapsed_s=first.elapsed_s,
         )
         if first.xy is None:
             return self.finish("unreachable", f"no initial path: {first.reason}")
@@ -559,7 +826,7 @@ class _Drive:
                 if self.pending is None:
                     if len(self.replans) >= o.max_replans:
                         return self.finish("unreachable", f"gave up after {o.max_replans} re-plans")
-                    if self.blocked is not None:
+                    if self.blocked is not None and self.t >= self.moving.retry_at:
                         self.request("blocked", s_near)
                     elif cte > o.off_course_threshold_m:
                         self.event("off-course", cross_track_m=cte)
@@ -570,6 +837,7 @@ class _Drive:
                         "timeout", f"goal not reached within max_time_s = {o.max_time_s:g} s"
                     )
                 remaining = o.dt_s
+                v_start = self.v
                 steer, target, decel, cte = self.control()
                 if self.stuck is not None:
                     self.record(0.0, cte)
@@ -588,7 +856,7 @@ class _Drive:
                         self.blocked = find_blocked(
                             self.track,
                             self.track.nearest(*self.pose[:2])[0],
-                            self.planning.lethal,
+                            self.planning.cost,
                             self.grid,
                             self.world.known_lethal,
                             self.pose[:2],
@@ -598,7 +866,15 @@ class _Drive:
                 self.integrate(remaining, steer, target, decel)
                 self.t = (k + 1) * o.dt_s
                 self.world.move_to(self.t)
-                if self.collides():
+                contact = self.collides()
+                if contact and self.hit_by_other(v_start):
+                    # A moving obstacle walked into the standing vehicle: counted apart, and the
+                    # drive goes on (the vehicle holds still until the contact ends).
+                    if not self.in_contact:
+                        self.collisions_by_others += 1
+                        self.event("hit-by-moving-obstacle", x=self.pose[0], y=self.pose[1])
+                    self.in_contact = True
+                elif contact:
                     self.collisions += 1
                     self.record(0.0, self.track.nearest(*self.pose[:2], self.hint)[1])
                     return self.finish(
@@ -606,6 +882,9 @@ class _Drive:
                         f"the body met an obstacle at ({self.pose[0]:.2f}, "
                         f"{self.pose[1]:.2f}) m, t = {self.t:.1f} s",
                     )
+                elif self.in_contact:
+                    self.in_contact = False
+                    self.event("contact-cleared")
                 if math.hypot(self.pose[0] - goal[0], self.pose[1] - goal[1]) <= o.goal_tolerance_m:
                     self.record(0.0, self.track.nearest(*self.pose[:2], self.hint)[1])
                     return self.finish("reached", "")
@@ -633,6 +912,7 @@ class _Drive:
             outcome=outcome,
             reason=reason,
             collisions=self.collisions,
+            collisions_caused_by_others=self.collisions_by_others,
             drive_time_s=float(self.t),
             distance_m=float(self.distance),
             times=np.array(r["t"]),
@@ -652,11 +932,69 @@ class _Drive:
         )
 
 
+def _method_and_replanner(
+    scenario: Scenario,
+    method: Any,
+    replanner: str | None,
+    section_replanner: str | None,
+    replan: ReplanOptions,
+) -> tuple[ReplanOptions, str, str]:
+    """The drive's planning method (into ``replan.method``), its checked re-planner, and a note.
+
+    ``method`` wins over ``replan.method``, which wins over the scenario's ``planner.method``;
+    the re-planner is the caller's, else the scenario's ``drive.replanner``, else the method's
+    default (:func:`~terrapath.drive.options.default_replanner`). The scenario's
+    ``drive.replanner`` is a default for the scenario's own method: when the caller chose
+    another method that it cannot drive, the method's default re-planner drives instead, and
+    the note (logged as a ``replanner-default`` event) says so.
+    """
+    if method is not None:
+        get_method(method, "method")
+        replan = dataclasses.replace(replan, method=method)
+    name = replan.method or scenario.planner.method
+    get_method(name, "replan.method" if replan.method else "planner.method")
+    inc = replan.incremental_method
+    if replanner is not None:
+        return replan, check_replanner(name, replanner, inc, "replanner"), ""
+    if section_replanner is None:
+        return replan, default_replanner(name), ""
+    own = name == scenario.planner.method
+    if own or section_replanner in get_method(name).replanners or inc is not None:
+        return replan, check_replanner(name, section_replanner, inc, "drive.replanner"), ""
+    chosen = default_replanner(name)
+    note = (
+        f"the scenario's drive.replanner {section_replanner!r} cannot drive method {name!r}; "
+        f"using its default re-planner {chosen!r}"
+    )
+    return replan, chosen, note
+
+
+def _warm_kernels(sim: _Drive) -> None:
+    """Compile every kernel the drive will call before its simulated clock starts.
+
+    The drive's method (with its planner options), re-planner and incremental planner, and the
+    methods its re-planner may fall back to (a ``fallback_methods`` attribute, if it has one),
+    so that no re-plan's measured latency includes numba compilation (:mod:`.warmup`; once per
+    process).
+    """
+    from .warmup import warm_for_drive
+
+    rp = sim.replanner
+    warm_for_drive(
+        str(getattr(rp, "method", sim.scn.planner.method)),
+        sim.replanner_name,
+        incremental=getattr(rp, "inc_method", None),
+        fallback_methods=tuple(getattr(rp, "fallback_methods", ())),
+        options=getattr(rp, "plan_options", None),
+    )
+
+
 def drive(
     scenario: ScenarioLike,
     replanner: str | None = None,
     seed: int | None = None,
     *,
+    method: str | None = None,
     sensor: SensorOptions | Mapping[str, Any] | None = None,
     roulette: RouletteOptions | Mapping[str, Any] | None = None,
     tracker: TrackerOptions | Mapping[str, Any] | None = None,
@@ -668,6 +1006,9 @@ def drive(
 ) -> DriveLog:
     """Drive a scenario: track the plan, discover obstacles, re-plan while driving.
 
+    Every plan of the drive (the initial one and each re-plan) uses ``method``; no re-planner
+    ever substitutes another method (``DriveLog.replans[i].method`` is the method that ran).
+
     Parameters
     ----------
     scenario : Scenario or str
@@ -675,7 +1016,12 @@ def drive(
         ``hidden_obstacles`` and ``moving_obstacles`` are the unknown obstacles; its ``drive:``
         section gives defaults for everything below.
     replanner : {"incremental", "local", "full"}, optional
-        Default: the scenario's ``drive.replanner``, else ``"incremental"``.
+        Default: the scenario's ``drive.replanner``, else the method's default re-planner
+        (``incremental`` where the method has an incremental planner, else ``full``; the
+        registry's ``Method.replanners`` lists what each method supports).
+    method : str, optional
+        The planning method; default: ``replan.method``, else the scenario's ``planner.method``
+        (whose options apply when it is the same method).
     seed : int, optional
         Seed of the obstacle roulette (``numpy.random.default_rng``). Default: the scenario's
         ``drive.seed``, else 0.
@@ -699,7 +1045,9 @@ def drive(
     Raises
     ------
     InvalidParameter
-        Unknown re-planner, unknown option key or bad value (the message names the field).
+        Unknown re-planner or method, a re-planner the method does not support (naming the
+        method and the re-planners that do), unknown option key or bad value (the message
+        names the field).
 
     Examples
     --------
@@ -717,9 +1065,10 @@ def drive(
             f"scenario: must be a Scenario, a built-in name or a path, got {type(scenario).__name__}"
         )
     section = validate_drive_section(getattr(scenario, "drive", None), "drive")
-    name = replanner if replanner is not None else (section["replanner"] or "incremental")
-    if not isinstance(name, str) or name not in REPLANNERS:
-        raise InvalidParameter(f"replanner: must be one of {', '.join(REPLANNERS)}, got {name!r}")
+    if replanner is not None and (not isinstance(replanner, str) or replanner not in REPLANNERS):
+        raise InvalidParameter(
+            f"replanner: must be one of {', '.join(REPLANNERS)}, got {replanner!r}"
+        )
     seed_v = seed if seed is not None else (section["seed"] if section["seed"] is not None else 0)
     seed_v = check_int_range("seed", seed_v, 0)
     groups = {}
@@ -731,6 +1080,9 @@ def drive(
         ("replan", replan),
     ):
         groups[key] = _merge(OPTION_GROUPS[key], section[key], user, key)
+    groups["replan"], name, note = _method_and_replanner(
+        scenario, method, replanner, section["replanner"], groups["replan"]
+    )
     base_opts = _merge(DriveOptions, section["options"], options, "options")
     if drive_options:
         base_opts = _merge(DriveOptions, base_opts, drive_options, "drive")
@@ -745,4 +1097,7 @@ def drive(
         groups["speed"],
         groups["replan"],
     )
+    if note:
+        sim.event("replanner-default", reason=note)
+    _warm_kernels(sim)
     return sim.run(progress)

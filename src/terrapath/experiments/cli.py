@@ -76,7 +76,12 @@ def add_sweep_parsers(subparsers: Any, parser_class: type | None = None) -> None
         "else steering-lattice)",
     )
     tu.add_argument("--seeds", default="0", metavar="S1,S2,...", help="drive seeds (default: 0)")
-    tu.add_argument("--replanner", choices=REPLANNERS, help="re-planner of the drives")
+    tu.add_argument(
+        "--replanner",
+        choices=REPLANNERS,
+        help="re-planner of the drives (default: the method's: incremental where it has an "
+        "incremental planner, else full)",
+    )
 
 
 def _plural(n: int, word: str) -> str:

@@ -153,29 +153,21 @@ class Journal:
 
 
 # ---------------------------------------------------------------------- workers
-def warm_worker(methods: Sequence[str], drive: bool) -> None:
-    """Import terrapath and load every kernel the runs will call (once per worker process)."""
-    import numpy as np
+def warm_worker(
+    methods: Sequence[str], drive: bool, replanners: Sequence[str] | None = None
+) -> None:
+    """Import terrapath and load every kernel the runs will call (once per worker process).
 
-    from ..compare import compare_methods
-    from ..maps.grid import GridMap
-    from ..scenarios import from_map
+    :func:`terrapath.drive.warmup.warm_up` for the spec's methods (and their drives with
+    ``replanners``, default each method's own); it never raises (a real run reports its own
+    error).
+    """
+    from ..drive.warmup import warm_up
 
-    cost = np.ones((24, 24))
-    cost[8:16, 11:13] = np.inf
-    scn = from_map(GridMap(cost), start=(3.5, 3.5), goal=(20.5, 20.5), name="warm-up")
-    for m in methods:
-        try:
-            compare_methods(scn, [m], runs=1)
-        except Exception:  # warm-up only; a real run reports its own error
-            pass
-    if drive:
-        try:
-            from ..drive.simulator import drive as _drive
-
-            _drive(scn, threaded=False, max_time_s=5.0)
-        except Exception:
-            pass
+    try:
+        warm_up(list(methods), drive=drive, replanners=replanners)
+    except Exception:  # warm-up only
+        pass
 
 
 def _pool_init(methods: Sequence[str], drive: bool, barrier: Any) -> None:

@@ -28,6 +28,12 @@ Parameters (``params`` and ``fixed`` share one namespace):
 * a drive option: ``replanner``, or ``drive.<DriveOptions field>`` / ``drive.<group>.<field>``
   (``drive.sensor.range_m``); any drive parameter turns driving on.
 
+Every drive plans with the run's method throughout. Its re-planner is the spec's
+``drive: {replanner: ...}`` (or a ``replanner`` parameter), by default each method's own default
+(``incremental`` where the method has an incremental planner, else ``full``); a re-planner that
+some listed method does not support is an error of the spec. Rows of a driving sweep hold a
+``replanner`` and a ``drive_methods`` column (the planning methods that ran).
+
 Scenarios: a built-in name, a scenario YAML path (relative to the spec file), ``{file: path}``, or
 random fields like the report's workspace (100 x 100 m, random terrain, a dozen random obstacles of
 its four shapes, start (10, 10), goal (90, 90)): ``"N random maps from seed S"`` or
@@ -722,6 +728,37 @@ def load_spec(name_or_path: str | os.PathLike[str], *, reduced: bool = False) ->
     return spec_from_dict(data, source=source, base_dir=base_dir, reduced=reduced)
 
 
+def _check_replanners(
+    drive: Mapping[str, Any],
+    fixed: Mapping[str, Any],
+    params: Sequence[tuple[str, tuple[Any, ...]]],
+    methods: Sequence[str],
+    source: str,
+) -> None:
+    """Every re-planner a driving spec names (``drive.replanner``, ``fixed.replanner``,
+    ``params.replanner``) must drive every method; without one each method drives with its
+    default re-planner (``incremental`` where it has an incremental planner, else ``full``).
+    """
+    from ..drive.options import check_replanner
+
+    section = drive.get("replan") if isinstance(drive.get("replan"), Mapping) else {}
+    inc = section.get("incremental_method") if isinstance(section, Mapping) else None
+    named: list[tuple[str, Any]] = []
+    if drive.get("replanner") is not None:
+        named.append(("drive.replanner", drive["replanner"]))
+    if "replanner" in fixed:
+        named.append(("fixed.replanner", fixed["replanner"]))
+    for name, values in params:
+        if name == "replanner":
+            named += [(f"params.replanner.values[{i}]", v) for i, v in enumerate(values)]
+    for where, value in named:
+        for method in methods:
+            try:
+                check_replanner(method, value, inc, where)
+            except InvalidParameter as exc:
+                raise ScenarioError(f"{source}: {exc}") from None
+
+
 def _param_values(v: Any) -> tuple[Any, ...]:
     return tuple(v.values) if isinstance(v, ParamModel) else tuple(v)
 
@@ -829,6 +866,8 @@ def spec_from_dict(
             validate_drive_section(m.drive, "drive")
         except InvalidParameter as exc:
             raise exc.recast(ScenarioError, source=source) from None
+    if drive:
+        _check_replanners(m.drive, m.fixed, params, methods, source)
 
     # Scenarios (files are read and random maps drawn now, so that a bad one fails first).
     scenarios: list[ScenarioSource] = []

@@ -151,7 +151,8 @@ def columns(spec: SweepSpec) -> list[str]:
     ]
     cols += list(PLAN_METRICS)
     if spec.drive:
-        cols += ["drive_outcome", *DRIVE_METRICS]
+        rp = [] if "replanner" in spec.param_names else ["replanner"]
+        cols += ["drive_outcome", *rp, "drive_methods", *DRIVE_METRICS]
     return [*cols, "plan_total_s", "run_wall_s"]
 
 
@@ -233,12 +234,19 @@ def measure_scenario(
     drive: bool,
     seed: int = 0,
     drive_options: Mapping[str, Any] | None = None,
+    replanner: str | None = None,
 ) -> dict[str, Any]:
     """Plan ``scn`` with ``method`` (its planner section holds the options) and measure it.
 
     Planning metrics come from :func:`terrapath.compare.compare_methods` (one warm-up plan, the
     median time of ``runs``); with ``drive`` the scenario is driven with ``tp.drive`` (seed
-    ``seed``, keyword arguments ``drive_options``). Raises what planning or driving raises.
+    ``seed``, keyword arguments ``drive_options``) planning with ``method`` throughout, by
+    ``replanner`` (else ``drive_options["replanner"]``, else the scenario's, else the
+    method's default re-planner). The row then holds ``replanner`` (the one that drove) and
+    ``drive_methods`` (the planning methods that ran in the drive, ``+``-joined: the method
+    itself unless a caller named another incremental planner). Raises what planning or driving
+    raises (:class:`~terrapath.errors.InvalidParameter` for a re-planner the method does not
+    support).
     """
     from ..compare import compare_methods
 
@@ -258,11 +266,17 @@ def measure_scenario(
         from ..drive.simulator import drive as _drive
 
         kwargs = dict(drive_options or {"threaded": False})
-        replanner = kwargs.pop("replanner", None)
+        asked = kwargs.pop("replanner", None)
         kwargs.pop("seed", None)
-        log = _drive(scn, replanner=replanner, seed=seed, **kwargs)
+        kwargs.pop("method", None)
+        rp = replanner if replanner is not None else asked
+        log = _drive(scn, replanner=rp, seed=seed, method=method, **kwargs)
+        ran = [e["method"] for e in log.events if e.get("kind") == "initial-plan"]
+        ran += [r.method for r in log.replans]
         out.update(
             drive_outcome=log.outcome,
+            replanner=log.replanner,
+            drive_methods="+".join(dict.fromkeys(ran)),
             drive_time_s=float(log.drive_time_s),
             distance_m=float(log.distance_m),
             replans=len(log.replans),

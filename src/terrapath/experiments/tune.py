@@ -18,7 +18,7 @@ import dataclasses
 import math
 import os
 import statistics
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -143,9 +143,9 @@ def tune(
         Timed planning repeats per value.
     **drive_options
         Keyword arguments of ``tp.drive`` for every drive (``replanner="local"``, ``dt_s=0.05``...);
-        ``threaded`` defaults to False (deterministic). For a car-like method the re-planner
-        defaults to ``"full"``, so that every re-plan uses the method being tuned (the
-        incremental re-planner re-plans with D* Lite or Field D*).
+        ``threaded`` defaults to False (deterministic). Every plan of every drive uses the
+        method being tuned; the re-planner defaults to the method's default (``incremental``
+        where it has an incremental planner, else ``full``).
 
     Returns
     -------
@@ -156,8 +156,9 @@ def tune(
     InvalidParameter, ScenarioError
         Unknown parameter or method, empty or bad values, unknown scenario.
     """
+    from ..drive.options import check_replanner
     from ..scenarios import PlannerConfig
-    from ..search.registry import available_methods, get_method
+    from ..search.registry import available_methods
 
     values = list(values)
     if not values:
@@ -206,8 +207,9 @@ def tune(
             f"--param: {param} rebuilds the map; give the scenario as a name or file"
         )
 
-    if get_method(method).takes_heading and "replanner" not in drive_options:
-        drive_options = {**drive_options, "replanner": "full"}
+    replanner = drive_options.get("replanner")
+    if replanner is not None:  # a combination the method cannot drive fails before planning
+        check_replanner(method, replanner, _incremental_method(drive_options), "replanner")
     rows = []
     for value in values:
         vals = {param: value}
@@ -261,6 +263,14 @@ def tune(
     best = min(ok, key=lambda timed: timed[0])[1].value if ok else None
     name = source.label if source is not None else getattr(scn, "name", "scenario")
     return TuneResult(scenario=name, method=method, param=param, rows=tuple(rows), best_value=best)
+
+
+def _incremental_method(drive_options: Mapping[str, Any]) -> str | None:
+    """``replan.incremental_method`` among ``tp.drive`` keyword arguments, if given."""
+    replan = drive_options.get("replan")
+    if isinstance(replan, Mapping):
+        return replan.get("incremental_method")
+    return getattr(replan, "incremental_method", None)
 
 
 def parse_values(text: str) -> list[Any]:

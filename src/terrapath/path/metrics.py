@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import ndimage
 
-from .._core.segment import SNAP_CELLS, polyline_cost, segment_blocked
+from .._core.segment import SNAP_CELLS, polyline_cost, polyline_first_blocked, segment_blocked
 from ..errors import InvalidParameter
 from ..maps.grid import GridMap
 from ..types import PointLike, PointsLike
@@ -31,6 +31,7 @@ __all__ = [
     "PathMetrics",
     "clearance",
     "curvature",
+    "first_blocked",
     "heading_changes",
     "line_of_sight",
     "path_cost",
@@ -118,6 +119,103 @@ def line_of_sight(grid: GridMap, a_xy: PointLike, b_xy: PointLike) -> bool:
         )
     ga, gb = _to_cells(grid, a), _to_cells(grid, b)
     return not segment_blocked(grid.cost, float(ga[0]), float(ga[1]), float(gb[0]), float(gb[1]))
+
+
+def _blocking_cost(grid: GridMap, cost: np.ndarray) -> np.ndarray:
+    """``cost`` as the float array the segment kernels read (a boolean mask: True = lethal)."""
+    arr = np.asarray(cost)
+    if arr.shape != grid.shape:
+        raise InvalidParameter(f"cost: must have the map's shape {grid.shape}, got {arr.shape}")
+    if arr.dtype == np.bool_:
+        return np.where(arr, np.inf, 1.0)
+    if arr.dtype != np.float64:
+        raise InvalidParameter(
+            f"cost: must be float64 costs (inf = lethal) or a boolean lethal mask, got {arr.dtype}"
+        )
+    return arr
+
+
+def first_blocked(
+    grid: GridMap,
+    path: Path | PointsLike,
+    s_from: float = 0.0,
+    *,
+    cost: np.ndarray | None = None,
+    arc_length: np.ndarray | None = None,
+) -> tuple[float, float | None] | None:
+    """The first blocked stretch of a path at or after arc length ``s_from`` (metres).
+
+    "Blocked" is the rule of :func:`path_cost` (docs/conventions.md, Cost), decided by the same
+    segment walk: the path enters the inside of a lethal cell, runs along an edge with lethal
+    cells on both sides, passes through a corner where two lethal cells touch diagonally (also
+    as a vertex that turns across them), or leaves the map. A path along an edge beside a single
+    lethal cell is free. So, from ``s_from = 0``, the result is None exactly when
+    ``path_cost(grid, path)`` is finite.
+
+    Parameters
+    ----------
+    grid : GridMap
+        The map (its geometry, and its cost unless ``cost`` is given).
+    path : Path or array_like, shape (N, 2)
+        Waypoints, world metres.
+    s_from : float, default 0.0
+        Arc length (metres) from which to look; a blocked stretch that starts before it and
+        reaches beyond it is reported from ``s_from``.
+    cost : ndarray, shape (ny, nx), optional
+        Check against these costs instead of ``grid.cost`` (float64, ``inf`` lethal) or this
+        boolean lethal mask.
+    arc_length : ndarray, shape (N,), optional
+        The arc length at each waypoint, metres, if already known (else computed).
+
+    Returns
+    -------
+    (s_in, s_out) or None
+        Arc lengths (metres) where the path enters the blocked stretch and where it is free
+        again (``s_out`` None when it stays blocked to its end; ``s_in == s_out`` when the
+        stretch is a single point, a pinch corner); None when nothing is blocked from
+        ``s_from`` on.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from terrapath.maps.grid import GridMap
+    >>> inf = np.inf
+    >>> grid = GridMap(np.array([[1.0, 1.0, 1.0], [1.0, inf, 1.0], [1.0, 1.0, 1.0]]))
+    >>> first_blocked(grid, [[0.5, 1.5], [2.5, 1.5]])      # through the lethal cell (1, 1)
+    (0.5, 1.5)
+    >>> first_blocked(grid, [[0.0, 1.0], [3.0, 1.0]]) is None   # along its south edge: free
+    True
+    >>> path_cost(grid, [[0.0, 1.0], [3.0, 1.0]])
+    3.0
+    """
+    xy = _as_xy(path)
+    c = grid.cost if cost is None else _blocking_cost(grid, cost)
+    if arc_length is None:
+        s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
+    else:
+        s = np.asarray(arc_length, dtype=np.float64)
+        if s.shape != (len(xy),):
+            raise InvalidParameter(
+                f"arc_length: must have shape ({len(xy)},) like the path, got {s.shape}"
+            )
+    s0 = float(s_from)
+    if not math.isfinite(s0):
+        raise InvalidParameter(f"s_from: must be a finite arc length in metres, got {s_from!r}")
+    # Skip the waypoints behind s_from; keep the last one before the vertex that starts the
+    # segment holding s_from, so the vertex rule there knows the incoming direction.
+    i0 = int(np.searchsorted(s, s0, side="right")) - 1
+    start = 0 if i0 <= 0 else max(int(np.searchsorted(s, s[i0], side="left")) - 1, 0)
+    g = _to_cells(grid, xy[start:])
+    status, s_in, s_out = polyline_first_blocked(
+        c,
+        np.ascontiguousarray(g[:, 0]),
+        np.ascontiguousarray(g[:, 1]),
+        np.ascontiguousarray(s[start:]),
+        s0,
+    )
+    if status == 0:
+        return None
+    return float(s_in), (float(s_out) if status == 1 else None)
 
 
 def heading_changes(xy: PointsLike) -> np.ndarray:

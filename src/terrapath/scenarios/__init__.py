@@ -6,10 +6,13 @@
 ((10.0, 10.0), (90.0, 90.0), (100, 100))
 
 Built-in names: ``seed-field`` (the report's 100 x 100 m field, docs/conventions.md),
-``open-field`` (smooth terrain, few obstacles), ``maze-yard`` (walls and corridors) and
+``open-field`` (smooth terrain, few obstacles), ``maze-yard`` (walls and corridors),
 ``u-turn`` (the report's Figure 11: start and goal close together either side of a wall, the
-start facing away from the goal) and ``seed-field-hidden`` (seed-field with hidden obstacles on
-its route and a moving animal, for ``terrapath drive``).
+start facing away from the goal), and three for ``terrapath drive``, each with hidden obstacles
+and a moving animal: ``seed-field-hidden`` (seed-field with hidden obstacles on its route),
+``seed-field-dense`` (eighteen hidden obstacles of the four shapes packed along the route) and
+``open-field-wall`` (a hidden wall and block larger than the sensor's view, seen piece by piece,
+forcing a long detour).
 """
 
 from __future__ import annotations

@@ -54,7 +54,15 @@ __all__ = [
 ]
 
 #: Names of the embedded scenarios (``scenarios/<name>.yaml``).
-BUILTIN_SCENARIOS = ("seed-field", "open-field", "maze-yard", "u-turn", "seed-field-hidden")
+BUILTIN_SCENARIOS = (
+    "seed-field",
+    "open-field",
+    "maze-yard",
+    "u-turn",
+    "seed-field-hidden",
+    "seed-field-dense",
+    "open-field-wall",
+)
 
 #: The report's obstacle shape codes (Figure 7): 0 single node, 1 square, 2 circle, 3 line.
 REPORT_SHAPE_CODES = MappingProxyType({0: "point", 1: "rectangle", 2: "circle", 3: "line"})

@@ -36,6 +36,7 @@ __all__ = [
     "Method",
     "available_methods",
     "get_method",
+    "method_replanners",
 ]
 
 #: What a method can minimise. Every method minimises ``"cost"`` (the line integral of cell cost,
@@ -66,9 +67,16 @@ class Method:
         Checks the vehicle's whole footprint at every pose; every other method plans for a point
         on the map inflated by the vehicle's inscribed radius.
     incremental : {"astar", "field-dstar"} or None
-        The incremental planner that repairs this method's plans, if it has one.
+        The incremental planner that repairs this method's plans, if it has one: its own
+        (``astar`` is D* Lite, ``field-dstar`` incremental Field D*), or the one whose repaired
+        path ``repair`` turns into this method's path.
     objectives : tuple of str
         The objectives the method minimises (see :data:`OBJECTIVES`).
+    repair : callable or None
+        For a method whose ``incremental`` planner is another method's: ``repair() -> fn``
+        (imports on first call), where ``fn(grid, xy, start, goal, options) -> xy`` applies this
+        method's own post-processing to the repaired path ``xy`` (world metres) on ``grid``,
+        ``options`` being this method's options. ``None``: the repaired path is the method's.
     """
 
     name: str
@@ -78,6 +86,24 @@ class Method:
     checks_body: bool = False
     incremental: Incremental | None = None
     objectives: tuple[Objective, ...] = ("cost",)
+    repair: Callable[[], Callable[..., Any]] | None = None
+
+    @property
+    def replanners(self) -> tuple[str, ...]:
+        """The drive re-planners that plan with this method (``tp.drive(replanner=...)``).
+
+        ``local`` and ``full`` plan with the method itself through ``tp.plan``;
+        ``incremental`` needs an incremental planner that repairs the method's plans.
+
+        >>> get_method("astar-smooth").replanners, get_method("hybrid-astar").replanners
+        (('incremental', 'local', 'full'), ('local', 'full'))
+        """
+        return ("incremental", "local", "full") if self.incremental else ("local", "full")
+
+    @property
+    def default_replanner(self) -> str:
+        """``incremental`` where the method supports it, else ``full``."""
+        return "incremental" if self.incremental else "full"
 
     def adapter(self) -> Adapter:
         """The adapter function (imports its module on first use)."""
@@ -105,6 +131,12 @@ def _astar_smooth() -> tuple[Adapter, type]:
     from .smoothing import AStarSmoothOptions, plan_astar_smooth
 
     return plan_astar_smooth, AStarSmoothOptions
+
+
+def _astar_smooth_repair() -> Callable[..., Any]:
+    from .smoothing import smooth_repaired_path
+
+    return smooth_repaired_path
 
 
 def _theta_star() -> tuple[Adapter, type]:
@@ -148,6 +180,8 @@ _RECORDS = (
         "astar-smooth",
         "A*, then line-of-sight shortcuts that never raise the path's cost",
         _astar_smooth,
+        incremental="astar",  # D* Lite repairs the A* stage; `repair` applies the shortcuts
+        repair=_astar_smooth_repair,
     ),
     Method(
         "theta-star",
@@ -193,6 +227,15 @@ def available_methods() -> list[str]:
     ['astar', 'field-dstar']
     """
     return list(METHODS)
+
+
+def method_replanners() -> dict[str, tuple[str, ...]]:
+    """Method name -> the drive re-planners that plan with it (:attr:`Method.replanners`).
+
+    >>> method_replanners()["field-dstar"]
+    ('incremental', 'local', 'full')
+    """
+    return {name: m.replanners for name, m in METHODS.items()}
 
 
 def get_method(name: Any, what: str = "method") -> Method:

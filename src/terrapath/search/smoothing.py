@@ -63,7 +63,7 @@ from .theta_star import endpoint_in_cells
 if TYPE_CHECKING:
     from ..motion.vehicle import Vehicle
 
-__all__ = ["AStarSmoothOptions", "plan_astar_smooth"]
+__all__ = ["AStarSmoothOptions", "plan_astar_smooth", "smooth_path_cells", "smooth_repaired_path"]
 
 _METHOD = "astar-smooth"
 #: Relative slack when comparing a shortcut's cost with the sub-path's (rounding of collinear
@@ -139,6 +139,69 @@ def smooth_path_cells(grid: GridMap, cells: np.ndarray, lookahead: int = 8) -> n
     return np.stack([xs[keep], ys[keep]], axis=1)
 
 
+def _join_endpoints(
+    grid: GridMap,
+    centres_xy: np.ndarray,
+    start_cells: PointLike,
+    goal_cells: PointLike | None,
+) -> np.ndarray:
+    """Step 2: the exact start (and goal) put around a cell-centre path; cell units, no repeats."""
+    parts = [np.array([start_cells]), grid.world_to_grid(np.asarray(centres_xy, np.float64))]
+    if goal_cells is not None:
+        parts.append(np.array([goal_cells]))
+    pts = np.concatenate(parts)
+    keep = np.ones(len(pts), dtype=bool)
+    keep[1:] = (np.diff(pts, axis=0) != 0.0).any(axis=1)
+    return pts[keep]
+
+
+def smooth_repaired_path(
+    grid: GridMap,
+    xy: np.ndarray,
+    start: PointLike,
+    goal: PointLike,
+    options: AStarSmoothOptions | None = None,
+) -> np.ndarray:
+    """``astar-smooth``'s post-processing applied to a grid path found by another search.
+
+    The steps 2 to 4 of :func:`plan_astar_smooth` (exact endpoints joined, corner refinement,
+    cost-aware shortcuts) on a path through cell centres, such as the path D* Lite
+    (``tp.IncrementalPlanner(method="astar")``) repairs while driving: that path and the A*
+    stage's have the same cost, so the result is an ``astar-smooth`` path.
+
+    Parameters
+    ----------
+    grid : GridMap
+        The map the path was planned on.
+    xy : ndarray, shape (N, 2)
+        Cell-centre path in world metres, from the cell of ``start`` to the cell of ``goal``.
+    start, goal : (float, float)
+        The exact endpoints, world metres, inside (the closed squares of) the first and last
+        cells of ``xy``.
+    options : AStarSmoothOptions, optional
+        Its ``smoothing_lookahead`` is used.
+
+    Returns
+    -------
+    ndarray, shape (M, 2)
+        World metres from exactly ``start`` to exactly ``goal``; its ``path_cost`` is at most
+        that of ``xy`` with the endpoints joined.
+
+    Examples
+    --------
+    >>> g = GridMap(np.ones((5, 5)))
+    >>> smooth_repaired_path(g, [[0.5, 0.5], [1.5, 1.5], [2.5, 1.5], [3.5, 1.5]],
+    ...                      (0.5, 0.5), (3.5, 1.5)).tolist()
+    [[0.5, 0.5], [3.5, 1.5]]
+    """
+    opts = options if options is not None else AStarSmoothOptions()
+    s_xy, g_xy = check_point(start, "start"), check_point(goal, "goal")
+    pts = _join_endpoints(grid, xy, grid.world_to_grid(s_xy), grid.world_to_grid(g_xy))
+    out = grid.grid_to_world(smooth_path_cells(grid, pts, opts.smoothing_lookahead))
+    out[0], out[-1] = s_xy, g_xy
+    return out
+
+
 def plan_astar_smooth(
     grid: GridMap,
     start: PointLike,
@@ -194,14 +257,9 @@ def plan_astar_smooth(
     stats["astar_cost"] = res.cost
     if res.path is None:  # NO_PATH (an A* TIMEOUT keeps the path to its best cell)
         return q.no_path(res.expansions)
-    centres = grid.world_to_grid(res.path.xy)
-    parts = [np.array([[sx, sy]]), centres]
-    if res.status is not Status.TIMEOUT:
-        parts.append(np.array([[gx, gy]]))
-    pts = np.concatenate(parts)
-    keep = np.ones(len(pts), dtype=bool)
-    keep[1:] = (np.diff(pts, axis=0) != 0.0).any(axis=1)
-    pts = pts[keep]
+    pts = _join_endpoints(
+        grid, res.path.xy, (sx, sy), None if res.status is Status.TIMEOUT else (gx, gy)
+    )
     stats["astar_points"] = len(res.path)
     stats["unsmoothed_cost"] = path_cost(grid, grid.grid_to_world(pts))
     xy = grid.grid_to_world(smooth_path_cells(grid, pts, opts.smoothing_lookahead))
