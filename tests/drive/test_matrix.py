@@ -22,7 +22,9 @@ import os
 import numpy as np
 import pytest
 
+from terrapath.drive.failure import FailureKind
 from terrapath.drive.log import DriveLog
+from terrapath.drive.options import DriveOptions
 from terrapath.drive.simulator import drive
 from terrapath.maps.obstacles import RectangleObstacle, rasterize_all
 from terrapath.motion.primitives import body_overlaps_lethal
@@ -119,15 +121,13 @@ def test_matrix_drive(case):
     assert log.collisions == 0, where
     assert _static_body_hits(log, scn) == 0, where
     assert log.outcome == "reached" or log.reason, where
+    # re-planning never loops: no drive reaches the max_replans cap
+    assert log.failure is None or log.failure.kind is not FailureKind.REPLAN_LIMIT, where
+    assert len(log.replans) < DriveOptions().max_replans, where
     for r in log.replans:
         assert r.method == case.method or _switch_logged(log, r.method), (where, r)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="open work: two drives of the default slice end unreachable (a car-like re-plan finds "
-    "no path from its pose; astar-smooth/incremental gets stuck on open-field-wall)",
-)
 def test_matrix_reaches_the_goal():
     """At least 95 % of the drives of the matrix (or of its slice) reach the goal."""
     logs = {case: _drive(case) for case in CASES}

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from terrapath.cli import main
+from terrapath.drive.failure import FailureKind, ReplanFailure
 from terrapath.drive.log import DriveLog
 from terrapath.drive.options import ReplanOptions, check_replanner, default_replanner
 from terrapath.drive.replan import (
@@ -197,7 +198,8 @@ def test_a_local_fallback_is_recorded_as_a_full_replan(monkeypatch):
 
     def first_fails(*args, **kw):
         calls.append(1)
-        return (None, "no path (forced)") if len(calls) == 1 else real(*args, **kw)
+        forced = ReplanFailure(FailureKind.NO_PATH, "no path (forced)")
+        return (None, forced) if len(calls) == 1 else real(*args, **kw)
 
     monkeypatch.setattr(lp, "_masked_query", first_fails)
     out = lp.replan(job)

@@ -13,6 +13,7 @@ import types
 from typing import Any
 
 from ..types import ScenarioLike
+from .failure import FailureKind, ReplanFailure
 from .log import DriveLog, ReplanRecord
 from .options import (
     DriveOptions,
@@ -26,6 +27,8 @@ from .options import (
 __all__ = [
     "DriveLog",
     "DriveOptions",
+    "FailureKind",
+    "ReplanFailure",
     "ReplanOptions",
     "ReplanRecord",
     "RouletteOptions",

@@ -29,6 +29,7 @@ import numpy as np
 
 from ..errors import InvalidParameter
 from ..maps.grid import GridMap
+from .failure import ReplanFailure
 
 __all__ = ["OUTCOMES", "DriveLog", "ReplanRecord", "json_ready"]
 
@@ -51,7 +52,9 @@ class ReplanRecord:
     method : str
         The planning method that ran, e.g. ``"steering-lattice"``.
     reason : str
-        Why: ``"blocked"`` (the path ahead crosses a newly known obstacle) or ``"off-course"``.
+        Why: ``"blocked"`` (the path ahead crosses a newly known obstacle), ``"retry"`` (the
+        same after a re-plan whose path the checker rejected: a full re-plan), ``"off-course"``,
+        ``"emergency"``, ``"recovery"``, ``"moving-obstacle"``.
     status : str
         The planning status (``"exact"``, ``"no_path"``...).
     replanner : str
@@ -61,6 +64,13 @@ class ReplanRecord:
         from the vehicle's pose ran instead; ``""`` otherwise.
     fallback_reason : str
         Why it fell back (empty without a fallback).
+    fallback_kind : str
+        The :class:`~terrapath.drive.failure.FailureKind` value of that reason (``"budget"``,
+        ``"rejected"``...; empty without a fallback).
+    failure_kind : str
+        Why this re-plan gave no path to adopt: the ``FailureKind`` value (``"no-path"``,
+        ``"goal-blocked"``, ``"rejected"`` when the path checker rejected its path...); empty
+        when its path was adopted.
     """
 
     time: float
@@ -72,6 +82,8 @@ class ReplanRecord:
     replanner: str = ""
     fallback: str = ""
     fallback_reason: str = ""
+    fallback_kind: str = ""
+    failure_kind: str = ""
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -84,6 +96,8 @@ class ReplanRecord:
             "replanner": self.replanner,
             "fallback": self.fallback,
             "fallback_reason": self.fallback_reason,
+            "fallback_kind": self.fallback_kind,
+            "failure_kind": self.failure_kind,
         }
 
     @classmethod
@@ -170,6 +184,11 @@ class DriveLog:
         Times a moving obstacle walked into the vehicle while it stood still (slower than
         ``DriveOptions.standstill_mps``); each contact counts once. The drive goes on (the
         vehicle holds still until the contact ends), so these do not end it.
+    failure : ReplanFailure or None
+        Why the drive did not reach the goal, typed (:class:`~terrapath.drive.failure.FailureKind`
+        ``goal-blocked``, ``no-path``, ``replan-loop``, ``stuck``, ``time-limit``,
+        ``collision``...); its message is :attr:`reason`. None when reached (and in logs
+        written before it existed).
     """
 
     outcome: str
@@ -192,6 +211,7 @@ class DriveLog:
     seed: int = 0
     options: dict[str, Any] = field(default_factory=dict)
     collisions_caused_by_others: int = 0
+    failure: ReplanFailure | None = None
 
     def __post_init__(self) -> None:
         if self.outcome not in OUTCOMES:
@@ -230,6 +250,7 @@ class DriveLog:
             "reason": self.reason,
             "collisions": self.collisions,
             "collisions_caused_by_others": self.collisions_caused_by_others,
+            "failure": None if self.failure is None else self.failure.to_dict(),
             "drive_time_s": self.drive_time_s,
             "distance_m": self.distance_m,
             "scenario": self.scenario,
@@ -349,6 +370,11 @@ class DriveLog:
             seed=header["seed"],
             options=header["options"],
             collisions_caused_by_others=header.get("collisions_caused_by_others", 0),
+            failure=(
+                None
+                if header.get("failure") is None
+                else ReplanFailure.from_dict(header["failure"])
+            ),
         )
 
 

@@ -318,6 +318,16 @@ class ReplanOptions:
         two turning circles and behind it at the start of each query, so that a re-planned path
         leaves ahead of the vehicle and turns no tighter than it can (see
         ``PlanningMap.kinematic_mask``).
+    max_tries : int, default 3
+        Re-plans in a row (1 to 50) whose path the path checker rejects -- it crosses a blocked
+        cell of the planning map when it is to be adopted, or a local section came back as the
+        one it replaces -- before the drive stops, ending ``unreachable`` with failure kind
+        ``replan-loop``. After a rejected path the next try is a full re-plan (for ``local``).
+    max_time_s : float or None, default 0.5
+        On-line budget of one local re-plan, seconds (the report's 0.5 s): the local section's
+        search may take half of it; a section search it stops falls back to a full re-plan of
+        the same method from the vehicle's pose (logged as a fallback of kind ``budget``).
+        ``None``: no budget.
     """
 
     buffer_nodes: int = option(5, ge=0)
@@ -326,6 +336,8 @@ class ReplanOptions:
     incremental_method: str | None = option(None, choices=INCREMENTAL_METHODS)
     method: str | None = option(None, kind=object, label="method name")
     kinematic_start: bool = option(True)
+    max_tries: int = option(3, ge=1, le=50)
+    max_time_s: float | None = option(0.5, gt=0.0, optional=True, unit="s")
 
     def __post_init__(self) -> None:
         validate_options(self)
@@ -371,7 +383,9 @@ class DriveOptions:
     recovery_speed_mps : float, default 0.5
         Reversing speed of the recovery (> 0).
     max_recoveries : int, default 5
-        After this many recoveries the drive ends ``unreachable`` (stuck).
+        After this many recoveries in a row at one place the drive ends ``unreachable``
+        (stuck); the count starts again once the vehicle has driven forward
+        ``2 * recovery_backup_m + length_m`` since the last one (``drive.recovery``).
     predict_margin_s : float, default 2.0
         Moving obstacles: the tracked obstacles' swept region is predicted over the vehicle's
         stopping time (speed / ``failsafe_decel_mps2``) plus this margin, seconds; the vehicle

@@ -39,6 +39,7 @@ from ..path.metrics import first_blocked
 from ..search.planner import plan
 from ..search.registry import CAR_LIKE_METHODS, get_method
 from ..types import PointLike
+from .failure import FailureKind, ReplanFailure
 from .options import ReplanOptions, check_replanner
 from .tracker import TrackPath
 
@@ -54,6 +55,7 @@ __all__ = [
     "ReplanOutcome",
     "find_blocked",
     "make_replanner",
+    "same_section",
 ]
 
 
@@ -292,7 +294,8 @@ class ReplanJob:
     Attributes
     ----------
     reason : str
-        ``"blocked"`` or ``"off-course"``.
+        ``"blocked"`` (the local re-planner re-plans the blocked section), or another request
+        (``"retry"`` after a rejected path, ``"off-course"``...: a full re-plan for ``local``).
     pose : (float, float, float)
         Vehicle rear-axle pose at the request.
     path : TrackPath
@@ -330,28 +333,41 @@ class ReplanOutcome:
         Measured wall time, seconds.
     method : str
         The planning method that ran (``"steering-lattice"``...).
-    reason : str
-        Why there is no path (empty on success).
-    goal_blocked : bool
-        The goal itself is lethal on the known map.
+    failure : ReplanFailure or None
+        Why there is no path (None on success); kind ``goal-blocked`` when the goal itself is
+        lethal on the known map.
     replanner : str
         The re-planner that was asked (``"local"``, ``"full"``, ``"incremental"``).
     fallback : str
         ``"full"`` when that re-planner's own step failed and a full re-plan of the same method
         from the vehicle's pose produced this outcome instead; ``""`` otherwise.
-    fallback_reason : str
-        Why it fell back (empty without a fallback).
+    fallback_failure : ReplanFailure or None
+        Why it fell back (None without a fallback).
     """
 
     xy: np.ndarray | None
     status: str
     elapsed_s: float
     method: str
-    reason: str = ""
-    goal_blocked: bool = False
+    failure: ReplanFailure | None = None
     replanner: str = ""
     fallback: str = ""
-    fallback_reason: str = ""
+    fallback_failure: ReplanFailure | None = None
+
+    @property
+    def reason(self) -> str:
+        """The failure's message (empty on success)."""
+        return "" if self.failure is None else self.failure.message
+
+    @property
+    def goal_blocked(self) -> bool:
+        """Whether the failure is that the goal is covered by an obstacle."""
+        return self.failure is not None and self.failure.kind is FailureKind.GOAL_BLOCKED
+
+    @property
+    def fallback_reason(self) -> str:
+        """The fallback's message (empty without a fallback)."""
+        return "" if self.fallback_failure is None else self.fallback_failure.message
 
 
 class _Base:
@@ -380,8 +396,17 @@ class _Base:
         goal: PointLike,
         heading: float,
         goal_heading: float | None,
-    ) -> tuple[Any, str]:
-        """``plan`` on ``grid``; returns (PlanResult or None, failure reason)."""
+        max_time_s: float | None = None,
+    ) -> tuple[Any, ReplanFailure | None]:
+        """``plan`` on ``grid``; returns (PlanResult or None, failure or None).
+
+        ``max_time_s`` (seconds) bounds the search's wall time; a search it stops fails with
+        kind ``budget``.
+        """
+        opts = dict(self.plan_options)
+        if max_time_s is not None:
+            opts["max_time_s"] = max_time_s
+        xy0 = (float(start[0]), float(start[1]))
         try:
             res = plan(
                 grid,
@@ -391,18 +416,24 @@ class _Base:
                 heading=heading,
                 goal_heading=goal_heading,
                 vehicle=self.scenario.vehicle,
-                **self.plan_options,
+                **opts,
             )
         except GoalBlocked as exc:
-            return None, f"goal blocked: {exc}"
-        except (StartBlocked, OutOfBounds) as exc:
-            return None, str(exc)
+            return None, ReplanFailure(FailureKind.GOAL_BLOCKED, f"goal blocked: {exc}", xy0)
+        except StartBlocked as exc:
+            return None, ReplanFailure(FailureKind.START_BLOCKED, str(exc), xy0)
+        except OutOfBounds as exc:
+            return None, ReplanFailure(FailureKind.OUT_OF_BOUNDS, str(exc), xy0)
         if not res.reached_goal or res.path is None:
-            return (
-                res,
-                f"no path from ({start[0]:.1f}, {start[1]:.1f}) to ({goal[0]:.1f}, {goal[1]:.1f}): {res.status}",
+            stats = res.stats if isinstance(res.stats, dict) else {}
+            kind = FailureKind.BUDGET if stats.get("limit") == "max_time_s" else FailureKind.NO_PATH
+            return res, ReplanFailure(
+                kind,
+                f"no path from ({start[0]:.1f}, {start[1]:.1f}) to ({goal[0]:.1f}, {goal[1]:.1f}): "
+                f"{res.status}",
+                xy0,
             )
-        return res, ""
+        return res, None
 
     def _turn_radius(self) -> float:
         return (
@@ -418,21 +449,24 @@ class _Base:
         heading: float,
         goal: PointLike,
         goal_heading: float | None,
-    ) -> tuple[Any, str]:
-        """Query with the start's kinematic mask; without it if that finds no path."""
+        max_time_s: float | None = None,
+    ) -> tuple[Any, ReplanFailure | None]:
+        """Query with the start's kinematic mask; without it if that finds no path (not after
+        a blocked goal, nor after a spent ``max_time_s`` budget)."""
         r = self._turn_radius()
         grid = self.planning.grid_from(job.snapshot, start, heading, r)
-        res, why = self._query(grid, start, goal, heading, goal_heading)
-        if why and r > 0.0 and not why.startswith("goal blocked"):
+        res, why = self._query(grid, start, goal, heading, goal_heading, max_time_s)
+        final = (FailureKind.GOAL_BLOCKED, FailureKind.BUDGET)
+        if why is not None and r > 0.0 and why.kind not in final:
             grid = self.planning.grid_from(job.snapshot, start)
-            res, why = self._query(grid, start, goal, heading, goal_heading)
+            res, why = self._query(grid, start, goal, heading, goal_heading, max_time_s)
         return res, why
 
-    def full_from(self, job: ReplanJob, fallback_reason: str = "") -> ReplanOutcome:
+    def full_from(self, job: ReplanJob, fallback: ReplanFailure | None = None) -> ReplanOutcome:
         """Plan with the method from the vehicle's pose to the goal on the job's snapshot.
 
-        With ``fallback_reason`` this full re-plan stands in for the re-planner's own step,
-        which failed for that reason; the outcome records it as a fallback.
+        With ``fallback`` this full re-plan stands in for the re-planner's own step, which
+        failed for that reason; the outcome records it as a fallback.
         """
         t0 = time.perf_counter()
         x, y, yaw = job.pose
@@ -445,14 +479,20 @@ class _Base:
             elapsed,
             self.method,
             replanner=self.name,
-            fallback="full" if fallback_reason else "",
-            fallback_reason=fallback_reason,
+            fallback="full" if fallback is not None else "",
+            fallback_failure=fallback,
         )
-        if why:
-            out.reason, out.goal_blocked = why, self._goal_lethal(job)
+        if why is not None:
+            out.failure = self._goal_failure(job, why)
         else:
             out.xy = _prepend((x, y), res.path.xy)
         return out
+
+    def _goal_failure(self, job: ReplanJob, why: ReplanFailure) -> ReplanFailure:
+        """``why``, of kind ``goal-blocked`` when the goal is lethal on the known map."""
+        if why.kind is not FailureKind.GOAL_BLOCKED and self._goal_lethal(job):
+            return ReplanFailure(FailureKind.GOAL_BLOCKED, why.message, why.where_xy)
+        return why
 
     def _goal_lethal(self, job: ReplanJob) -> bool:
         ix, iy = self.planning.geometry.world_to_cell(*self.goal)
@@ -551,28 +591,107 @@ class LocalReplanner(_Base):
                 tuple(path.point_at(b)),
                 (path.yaw_at(b) if self.car_like else None),
             )
-        res, why = self._masked_query(job, start, heading, goal, goal_heading)
-        if why:
-            # No way round locally: try the whole way from the vehicle before giving up.
-            out = self.full_from(job, f"local section: {why}")
+        budget = self.options.max_time_s
+        res, why = self._masked_query(
+            job, start, heading, goal, goal_heading, None if budget is None else 0.5 * budget
+        )
+        if why is None:
+            xy = self.splice(job, a, b, res.path.xy)
+            why = self.check_section(job, a, b, res.path.xy, xy)
+        if why is not None:
+            # No usable way round locally: try the whole way from the vehicle before giving up.
+            out = self.full_from(job, why.with_message(f"local section: {why.message}"))
             out.elapsed_s = time.perf_counter() - t0
             return out
-        # Splice: [vehicle's point on the path] + old path to a + section + old path after b.
-        # The section may start and end at cell centres (grid planners snap): the old path's
-        # nodes within a cell of a and b are dropped, so the joints never double back.
-        s_v = job.s_vehicle
-        sec = res.path.xy
+        elapsed = time.perf_counter() - t0
+        return ReplanOutcome(xy, str(res.status), elapsed, self.method, replanner=self.name)
+
+    def splice(
+        self, job: ReplanJob, a: float | None, b: float | None, sec: np.ndarray
+    ) -> np.ndarray:
+        """[vehicle's point on the path] + old path to ``a`` + ``sec`` + old path after ``b``.
+
+        The section may start and end at cell centres (grid planners snap): the old path's
+        nodes within a cell of ``a`` and ``b`` are dropped, so the joints never double back.
+        """
+        path, s_v = job.path, job.s_vehicle
         if a is not None:
             keep = (path.s > s_v) & (path.s < a - self.node_m)
             parts = [path.point_at(s_v)[None, :], path.xy[keep]]
         else:
-            parts = [np.array([[x, y]])]
+            parts = [np.array([[job.pose[0], job.pose[1]]])]
         parts.append(sec)
         if b is not None:
             parts.append(path.xy[path.s > b + self.node_m])
-        xy = _drop_repeats(np.vstack(parts))
-        elapsed = time.perf_counter() - t0
-        return ReplanOutcome(xy, str(res.status), elapsed, self.method, replanner=self.name)
+        return _drop_repeats(np.vstack(parts))
+
+    def check_section(
+        self,
+        job: ReplanJob,
+        a: float | None,
+        b: float | None,
+        sec: np.ndarray,
+        xy: np.ndarray,
+    ) -> ReplanFailure | None:
+        """Why the spliced path ``xy`` is no good, or None.
+
+        ``repeated``: the section ``sec`` is the old path's stretch between ``a`` and ``b`` again
+        (:func:`same_section` within half a cell; re-planning would loop). ``rejected``: the path checker
+        (:func:`find_blocked`, on the job's snapshot) finds ``xy`` blocked.
+        """
+        path = job.path
+        s0 = job.s_vehicle if a is None else a
+        s1 = path.length if b is None else b
+        old = path.xy[(path.s >= s0) & (path.s <= s1)]
+        old = np.vstack([path.point_at(s0)[None, :], old, path.point_at(s1)[None, :]])
+        if same_section(sec, old, 0.5 * self.node_m):
+            return ReplanFailure(
+                FailureKind.REPEATED,
+                "the re-planned section is the blocked one again",
+                (float(sec[0, 0]), float(sec[0, 1])),
+            )
+        g = self.planning.geometry
+        hit = find_blocked(
+            TrackPath(xy, g.resolution),
+            0.0,
+            job.snapshot[0],
+            g,
+            np.isinf(job.snapshot[1]),
+            (job.pose[0], job.pose[1]),
+            self.planning.radius_m + g.resolution,
+        )
+        if hit is None:
+            return None
+        where = TrackPath(xy, g.resolution).point_at(hit[0])
+        return ReplanFailure(
+            FailureKind.REJECTED,
+            f"the spliced path is blocked at ({where[0]:.1f}, {where[1]:.1f})",
+            (float(where[0]), float(where[1])),
+        )
+
+
+def same_section(a_xy: np.ndarray, b_xy: np.ndarray, tol_m: float) -> bool:
+    """Whether two polylines are the same path: Hausdorff distance below ``tol_m``.
+
+    Both are resampled every quarter of ``tol_m``; the distance is between the samples.
+
+    >>> line = np.array([[0.0, 0.0], [10.0, 0.0]])
+    >>> same_section(line, line + [0.0, 0.4], 1.0), same_section(line, line + [0.0, 1.5], 1.0)
+    (True, False)
+    """
+    pa, pb = _resample(a_xy, 0.25 * tol_m), _resample(b_xy, 0.25 * tol_m)
+    d = np.hypot(pa[:, None, 0] - pb[None, :, 0], pa[:, None, 1] - pb[None, :, 1])
+    return bool(max(d.min(axis=1).max(), d.min(axis=0).max()) < tol_m)
+
+
+def _resample(xy: np.ndarray, step_m: float) -> np.ndarray:
+    """Points along the polyline ``xy`` every ``step_m`` metres (its ends included)."""
+    p = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+    if len(p) < 2:
+        return p
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))])
+    at = np.append(np.arange(0.0, s[-1], step_m), s[-1])
+    return np.stack([np.interp(at, s, p[:, 0]), np.interp(at, s, p[:, 1])], axis=-1)
 
 
 class IncrementalReplanner(_Base):
@@ -626,30 +745,32 @@ class IncrementalReplanner(_Base):
             # The vehicle stands within the inflation of an obstacle: one plain query of the
             # method with its surroundings freed (the incremental search cannot start in a
             # lethal cell).
-            out = self.full_from(job, f"incremental start blocked: {exc}")
+            why = ReplanFailure(
+                FailureKind.START_BLOCKED, f"incremental start blocked: {exc}", (x, y)
+            )
+            out = self.full_from(job, why)
             out.elapsed_s = time.perf_counter() - t0
             return out
         except TerrapathError as exc:
+            kind = FailureKind.GOAL_BLOCKED if isinstance(exc, GoalBlocked) else FailureKind.NO_PATH
             return ReplanOutcome(
                 None,
                 "no_path",
                 time.perf_counter() - t0,
                 self.ran,
-                str(exc),
-                self._goal_lethal(job),
+                self._goal_failure(job, ReplanFailure(kind, str(exc), (x, y))),
                 replanner=self.name,
             )
         if not res.reached_goal or res.path is None:
-            why = res.stats.get("reason", "") if isinstance(res.stats, dict) else ""
-            why = why or f"no path from ({x:.1f}, {y:.1f}) to the goal: {res.status}"
+            msg = res.stats.get("reason", "") if isinstance(res.stats, dict) else ""
+            msg = msg or f"no path from ({x:.1f}, {y:.1f}) to the goal: {res.status}"
             elapsed = time.perf_counter() - t0
             return ReplanOutcome(
                 None,
                 str(res.status),
                 elapsed,
                 self.ran,
-                why,
-                self._goal_lethal(job),
+                self._goal_failure(job, ReplanFailure(FailureKind.NO_PATH, msg, (x, y))),
                 replanner=self.name,
             )
         xy = _prepend((x, y), self._post(job, res.path.xy, (x, y)))

@@ -58,6 +58,7 @@ from ..motion.kinematics import bicycle_step
 from ..motion.primitives import OrientedFootprints, body_overlaps_lethal, oriented_footprints
 from ..search.registry import get_method
 from ..types import ScenarioLike
+from .failure import FailureKind, ReplanFailure
 from .log import DriveLog, ReplanRecord, json_ready
 from .options import (
     OPTION_GROUPS,
@@ -73,6 +74,7 @@ from .options import (
     default_replanner,
     validate_drive_section,
 )
+from .recovery import RecoveryBudget, goal_connected
 from .replan import PlanningMap, ReplanJob, ReplanOutcome, find_blocked, make_replanner
 from .sensor import (
     ObstacleTracker,
@@ -370,8 +372,14 @@ class _Drive:
         self.braking = False
         self.stopping = False
         self.recovery_left = 0.0
-        self.recoveries = 0
-        self.stuck: str | None = None
+        # Recovery manoeuvres at one place (a new series once the vehicle drove on).
+        self.recovery = RecoveryBudget(
+            opts.max_recoveries, 2.0 * opts.recovery_backup_m + self.vehicle.length_m
+        )
+        self.recover_for: str | None = None  # a failed re-plan waiting for its back-up
+        self.stuck: ReplanFailure | None = None
+        self.rejected = 0  # re-plans in a row whose path the checker rejected (max_tries)
+        self.max_tries = replan.max_tries
         self.updates: list[tuple[np.ndarray, np.ndarray]] = []
         self.replans: list[ReplanRecord] = []
         self.events: list[dict[str, Any]] = []
@@ -561,6 +569,10 @@ class _Drive:
 
     # ------------------------------------------------------------------ re-planning
     def request(self, reason: str, s_near: float) -> None:
+        """Start a re-plan (in the worker thread when threaded). After a rejected path the
+        next ``blocked`` request is a ``retry``, which the local re-planner plans in full."""
+        if reason == "blocked" and self.rejected:
+            reason = "retry"
         job = self.job(reason, s_near)
         if self.executor is not None:
             self.pending = _Pending(
@@ -568,6 +580,56 @@ class _Drive:
             )
         else:
             self.pending = _Pending(job, self.t, None, self.replanner.replan(job))
+
+    def rejects(self, job: ReplanJob, xy: np.ndarray) -> ReplanFailure | None:
+        """Why the path checker rejects ``xy``, a re-plan's path for ``job``, or None.
+
+        The check is :func:`~.replan.find_blocked` on the job's own snapshot (the map the
+        path was planned on, the vehicle's surroundings at the request exempt, as for
+        planning): a path blocked there would be re-planned again at once, and again -- a
+        loop. A path blocked only by what the sensor saw since is adopted and re-planned as
+        usual.
+        """
+        track = TrackPath(xy, self.res)
+        cost, known = job.snapshot
+        hit = find_blocked(
+            track,
+            0.0,
+            cost,
+            self.grid,
+            np.isinf(known),
+            job.pose[:2],
+            self.planning.radius_m + self.res,
+        )
+        if hit is None:
+            return None
+        px, py = (float(c) for c in track.point_at(hit[0]))
+        return ReplanFailure(
+            FailureKind.REJECTED,
+            f"the {job.reason} re-plan's path is blocked at ({px:.1f}, {py:.1f}) m on the map "
+            "it was planned on",
+            (px, py),
+        )
+
+    def reject(self, why: ReplanFailure) -> ReplanFailure | None:
+        """Count a rejected re-plan (the old path stays); the failure that ends the drive after
+        ``max_tries`` of them in a row, else None (the next try is a full re-plan)."""
+        self.rejected += 1
+        self.event(
+            "replan-rejected",
+            failure_kind=why.kind.value,
+            reason=why.message,
+            tries=self.rejected,
+            max_tries=self.max_tries,
+        )
+        if self.rejected < self.max_tries:
+            return None
+        return ReplanFailure(
+            FailureKind.REPLAN_LOOP,
+            f"{self.rejected} re-plans in a row returned a path the path checker rejects "
+            f"(the last: {why.message}); stopped",
+            why.where_xy,
+        )
 
     def ready_at(self, until: float) -> float | None:
         """Simulated time the pending re-plan's path is available, if it is by ``until``."""
@@ -588,12 +650,19 @@ class _Drive:
                 return None
         return p.t_req + p.result().elapsed_s
 
-    def finish_replan(self, ready: float) -> str | None:
-        """Adopt the pending re-plan's outcome; returns an end reason when the goal is unreachable."""
+    def finish_replan(self, ready: float) -> ReplanFailure | None:
+        """Adopt the pending re-plan's outcome; returns the failure that ends the drive, if any.
+
+        A path that the path checker rejects on the map it was planned on (:meth:`rejects`) is
+        not adopted; :meth:`reject` counts it and, after ``ReplanOptions.max_tries`` in a row,
+        stops the drive (kind ``replan-loop``).
+        """
         p = self.pending
         assert p is not None
         out = p.result()
         self.pending = None
+        rejected = None if out.xy is None else self.rejects(p.job, out.xy)
+        failure = out.failure if rejected is None else rejected
         self.replans.append(
             ReplanRecord(
                 p.t_req,
@@ -605,8 +674,20 @@ class _Drive:
                 out.replanner,
                 out.fallback,
                 out.fallback_reason,
+                "" if out.fallback_failure is None else out.fallback_failure.kind.value,
+                "" if failure is None else failure.kind.value,
             )
         )
+        if out.fallback_failure is not None:
+            self.event(
+                "replan-fallback",
+                replanner=out.replanner,
+                fallback=out.fallback,
+                failure_kind=out.fallback_failure.kind.value,
+                reason=out.fallback_reason,
+            )
+        if rejected is not None:
+            return self.reject(rejected)
         if out.xy is None:
             if not out.goal_blocked and self.moving.wait_for_way(self.t, self.pose[:2]):
                 # A moving obstacle's cells may close the way for a while: hold and try again.
@@ -614,13 +695,53 @@ class _Drive:
                     "replan-failed-waiting", reason=out.reason, retry_at=self.moving.retry_at
                 )
                 return None
-            return out.reason or "no path to the goal on the known map"
+            if not out.goal_blocked and self.recover_from_pose(out.reason):
+                return None
+            return out.failure or ReplanFailure(
+                FailureKind.NO_PATH, "no path to the goal on the known map", self.pose[:2]
+            )
+        self.rejected = 0
         self.moving.waits = 0
         self.adopt(out.xy)
         if self.braking:
             self.braking = False
             self.event("failsafe-resume")
         return None
+
+    def recover_from_pose(self, reason: str) -> bool:
+        """After a car-like method found no path from the pose: back up, then re-plan.
+
+        The method's search runs from the vehicle's heading; facing a wall or in a pocket
+        narrower than its turns it has no forward way although the goal is still connected to
+        the vehicle on the planning map (:func:`~.recovery.goal_connected`). Then the vehicle
+        brakes to a stop, backs up straight ``recovery_backup_m`` and re-plans with the same
+        method (events ``replan-failed-recovery`` and ``recovery``), at most ``max_recoveries``
+        times in a row (:class:`~.recovery.RecoveryBudget`). Returns whether it does so.
+        """
+        if not getattr(self.replanner, "car_like", False):
+            return False
+        if self.recover_for is not None:
+            return True  # a back-up is already due (this re-plan ran while stopping)
+        grid = self.planning.grid_from(self.planning.snapshot(), self.pose[:2])
+        if not goal_connected(grid, self.pose[:2], self.scn.goal):
+            return False
+        if not self.recovery.available():
+            self.event("recovery-exhausted", reason=reason, recoveries=self.recovery.used)
+            return False
+        self.recover_for = reason
+        self.event("replan-failed-recovery", reason=reason, x=self.pose[0], y=self.pose[1])
+        return True
+
+    def back_up_for_replan(self) -> bool:
+        """Once stopped, start the back-up :meth:`recover_from_pose` asked for."""
+        if self.recover_for is None or self.v >= 0.3 or self.pending is not None:
+            return False
+        self.recover_for = None
+        self.recovery.take()
+        self.recovery_left = self.opts.recovery_backup_m
+        self.event("recovery", x=self.pose[0], y=self.pose[1], after="replan-failed")
+        self.v = 0.0
+        return True
 
     # ------------------------------------------------------------------ motion
     def control(self) -> tuple[float, float, float, float]:
@@ -650,6 +771,12 @@ class _Drive:
                 self.opts.failsafe_decel_mps2,
                 cmd.cross_track_m,
             )
+        if self.recover_for is not None:
+            # A failed re-plan from this pose: stop, then back up and re-plan.
+            if self.back_up_for_replan():
+                o_ = self.opts
+                return 0.0, -o_.recovery_speed_mps, o_.failsafe_decel_mps2, cmd.cross_track_m
+            return cmd.steer_rad, 0.0, self.opts.failsafe_decel_mps2, cmd.cross_track_m
         cap = self.keep_clear_of_moving(cmd.s_near)
         if cap is not None:
             if (
@@ -676,13 +803,15 @@ class _Drive:
             if self.v < 0.3 and self.pending is None and cap is None:
                 # Stopped and still unable to go on: back up straight, then re-plan (a recovery
                 # behaviour, like nav2's BackUp); give up after max_recoveries.
-                if self.recoveries >= self.opts.max_recoveries:
-                    self.stuck = (
+                if not self.recovery.available():
+                    self.stuck = ReplanFailure(
+                        FailureKind.STUCK,
                         f"stuck at ({self.pose[0]:.1f}, {self.pose[1]:.1f}) m: no drivable way on "
-                        f"after {self.recoveries} recoveries"
+                        f"after {self.recovery.used} recoveries",
+                        self.pose[:2],
                     )
                 else:
-                    self.recoveries += 1
+                    self.recovery.take()
                     self.recovery_left = self.opts.recovery_backup_m
                     self.event("recovery", x=self.pose[0], y=self.pose[1])
                     self.v = 0.0
@@ -745,6 +874,7 @@ class _Drive:
         if dist > 0.0:
             self.pose = bicycle_step(self.pose, steer, dist, self.vehicle.wheelbase_m)
             self.distance += dist
+            self.recovery.drove_forward(dist)
         self.v = max(0.0, v1)
 
     # ------------------------------------------------------------------ the loop
@@ -801,7 +931,10 @@ class _Drive:
             elapsed_s=first.elapsed_s,
         )
         if first.xy is None:
-            return self.finish("unreachable", f"no initial path: {first.reason}")
+            msg = f"no initial path: {first.reason}"
+            return self.finish(
+                "unreachable", msg if first.failure is None else first.failure.with_message(msg)
+            )
         self.adopt(first.xy)
         self.world.move_to(0.0)
         goal = self.scn.goal
@@ -820,12 +953,23 @@ class _Drive:
                 if np.isinf(self.planning.known[giy, gix]):
                     return self.finish(
                         "unreachable",
-                        f"goal ({goal[0]:g}, {goal[1]:g}) m is covered by an obstacle "
-                        f"(seen at t = {self.t:.1f} s)",
+                        ReplanFailure(
+                            FailureKind.GOAL_BLOCKED,
+                            f"goal ({goal[0]:g}, {goal[1]:g}) m is covered by an obstacle "
+                            f"(seen at t = {self.t:.1f} s)",
+                            (float(goal[0]), float(goal[1])),
+                        ),
                     )
-                if self.pending is None:
+                if self.pending is None and self.recover_for is None:
                     if len(self.replans) >= o.max_replans:
-                        return self.finish("unreachable", f"gave up after {o.max_replans} re-plans")
+                        return self.finish(
+                            "unreachable",
+                            ReplanFailure(
+                                FailureKind.REPLAN_LIMIT,
+                                f"gave up after {o.max_replans} re-plans",
+                                self.pose[:2],
+                            ),
+                        )
                     if self.blocked is not None and self.t >= self.moving.retry_at:
                         self.request("blocked", s_near)
                     elif cte > o.off_course_threshold_m:
@@ -903,14 +1047,20 @@ class _Drive:
         r["steer"].append(steer)
         r["cte"].append(cte)
 
-    def finish(self, outcome: str, reason: str) -> DriveLog:
+    def finish(self, outcome: str, why: ReplanFailure | str) -> DriveLog:
+        """End the drive: the :class:`DriveLog` (``why``: the typed failure, or a message that
+        gets the outcome's default kind; ``""`` when reached)."""
         if not self.rec["t"]:
             self.record(0.0, 0.0)
-        self.event(outcome, **({"reason": reason} if reason else {}))
+        failure = _failure_of(outcome, why)
+        reason = "" if failure is None else failure.message
+        extra = {} if failure is None else {"reason": reason, "failure_kind": failure.kind.value}
+        self.event(outcome, **extra)
         r = self.rec
         return DriveLog(
             outcome=outcome,
             reason=reason,
+            failure=failure,
             collisions=self.collisions,
             collisions_caused_by_others=self.collisions_by_others,
             drive_time_s=float(self.t),
@@ -930,6 +1080,24 @@ class _Drive:
             seed=self.seed,
             options=json_ready(self.options_record),
         )
+
+
+#: The failure kind of a drive that ends with ``outcome`` and only a message.
+_OUTCOME_KINDS = {
+    "unreachable": FailureKind.NO_PATH,
+    "timeout": FailureKind.TIME_LIMIT,
+    "collision": FailureKind.COLLISION,
+}
+
+
+def _failure_of(outcome: str, why: ReplanFailure | str) -> ReplanFailure | None:
+    """The typed failure a drive ends with: ``why`` itself, or a message typed by the outcome
+    (None when the goal was reached)."""
+    if isinstance(why, ReplanFailure):
+        return why
+    if outcome == "reached" and not why:
+        return None
+    return ReplanFailure(_OUTCOME_KINDS.get(outcome, FailureKind.NO_PATH), why)
 
 
 def _method_and_replanner(

@@ -90,7 +90,13 @@ PLAN_METRICS = (
     "expansions",
 )
 #: Metric columns of a run that drives (``tp.drive``).
-DRIVE_METRICS = ("drive_time_s", "distance_m", "replans", "collisions")
+DRIVE_METRICS = (
+    "drive_time_s",
+    "distance_m",
+    "replans",
+    "collisions",
+    "collisions_caused_by_others",
+)
 
 #: Map / scenario parameters and what they set in the scenario data.
 MAP_PARAMS = {

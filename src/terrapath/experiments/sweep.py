@@ -281,6 +281,7 @@ def measure_scenario(
             distance_m=float(log.distance_m),
             replans=len(log.replans),
             collisions=int(log.collisions),
+            collisions_caused_by_others=int(log.collisions_caused_by_others),
         )
     return out
 
@@ -421,7 +422,7 @@ def summary_tables(spec: SweepSpec, rows: Sequence[Mapping[str, Any]]) -> str:
             if "counts" in e:
                 cells.append(", ".join(f"{k} {v}" for k, v in sorted(e["counts"].items())))
             elif "median" in e:
-                d = 0 if m in ("expansions", "replans", "collisions") else 2
+                d = 0 if m in ("expansions", "replans") or m.startswith("collisions") else 2
                 cells.append(f"{_num(e['median'], d)} [{_num(e['q1'], d)}, {_num(e['q3'], d)}]")
             else:
                 cells.append("-")
