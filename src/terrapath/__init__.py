@@ -49,6 +49,8 @@ _EXPORTS: dict[str, str] = {
     "compare_methods": "terrapath.compare",
     "IncrementalPlanner": "terrapath.search.dstar_lite",
     "DriveLog": "terrapath.drive",
+    "DriveSession": "terrapath.drive.session",
+    "SessionStep": "terrapath.drive.session",
     "warm_up": "terrapath.drive.warmup",
     "WarmupReport": "terrapath.drive.warmup",
     "available_methods": "terrapath.search.registry",
@@ -64,6 +66,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs
     from . import drive
     from .compare import compare_methods
     from .drive import DriveLog
+    from .drive.session import DriveSession, SessionStep
     from .drive.warmup import WarmupReport, warm_up
     from .maps.grid import GridMap
     from .maps.io import load_map, save_map
@@ -116,6 +119,7 @@ __all__ = [
     "AStarOptions",
     "AStarSmoothOptions",
     "DriveLog",
+    "DriveSession",
     "FieldDStarOptions",
     "GoalBlocked",
     "GridMap",
@@ -130,6 +134,7 @@ __all__ = [
     "PlanResult",
     "Scenario",
     "ScenarioError",
+    "SessionStep",
     "StartBlocked",
     "Status",
     "SteeringLatticeOptions",

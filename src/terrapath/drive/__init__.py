@@ -1,7 +1,8 @@
 """On-line driving: simulate the vehicle, discover obstacles, re-plan while driving.
 
 ``drive(scenario, replanner="incremental", seed=0, **options) -> DriveLog`` in
-:mod:`.simulator`; the options dataclasses in :mod:`.options`; the tracker, sensor and
+:mod:`.simulator`, a simulator around :class:`.session.DriveSession` (the loop a real vehicle
+calls: ``DriveSession(...).update(pose, detections=...) -> SessionStep``); the options dataclasses in :mod:`.options`; the tracker, sensor and
 re-planners in :mod:`.tracker`, :mod:`.sensor` and :mod:`.replan`. Importing this package loads
 no planner: the simulator imports the public ``plan`` and ``IncrementalPlanner`` when it runs.
 """
@@ -27,16 +28,26 @@ from .options import (
 __all__ = [
     "DriveLog",
     "DriveOptions",
+    "DriveSession",
     "FailureKind",
     "ReplanFailure",
     "ReplanOptions",
     "ReplanRecord",
     "RouletteOptions",
     "SensorOptions",
+    "SessionStep",
     "SpeedOptions",
     "TrackerOptions",
     "drive",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    if name in ("DriveSession", "SessionStep"):  # loaded on first use (it imports the planners)
+        from . import session
+
+        return getattr(session, name)
+    raise AttributeError(f"module 'terrapath.drive' has no attribute {name!r}")
 
 
 def drive(

@@ -2,7 +2,9 @@
 
 :func:`drive` simulates the vehicle at a fixed time step on the kinematic bicycle model
 (:func:`terrapath.motion.kinematics.bicycle_step`, the same model the car-like planners use).
-Each step:
+It owns the true world, the simulated sensor, the bicycle model and the collision check; what
+the vehicle knows and decides (steps 2 to 5) is a :class:`~.session.DriveSession`, the loop a
+real vehicle calls, whose stages the simulator calls each step. Each step:
 
 1. moving obstacles move and the obstacle roulette may drop a new obstacle (true map);
 2. the sensor updates the known map on the cells in view; the planning map (the known map
@@ -40,42 +42,29 @@ adopts the new path at the step where it is due, which is what true parallelism 
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 import math
 import os
-import time
 from collections.abc import Callable, Mapping
-from concurrent.futures import Future, ThreadPoolExecutor
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..config import check_int_range
 from ..errors import InvalidParameter
 from ..maps.grid import GridMap
 from ..motion.kinematics import bicycle_step
 from ..motion.primitives import OrientedFootprints, body_overlaps_lethal, oriented_footprints
-from ..search.registry import get_method
 from ..types import ScenarioLike
 from .failure import FailureKind, ReplanFailure
-from .log import DriveLog, ReplanRecord, json_ready
+from .log import DriveLog, json_ready
 from .options import (
-    OPTION_GROUPS,
-    REPLANNERS,
     DriveOptions,
     ReplanOptions,
     RouletteOptions,
     SensorOptions,
     SpeedOptions,
     TrackerOptions,
-    build_group,
-    check_replanner,
-    default_replanner,
-    validate_drive_section,
 )
-from .recovery import RecoveryBudget, goal_connected
-from .replan import PlanningMap, ReplanJob, ReplanOutcome, find_blocked, make_replanner
 from .sensor import (
     ObstacleTracker,
     Roulette,
@@ -85,13 +74,11 @@ from .sensor import (
     moving_obstacles_of,
     path_conflict,
 )
-from .tracker import Tracker, TrackPath
+from .tracker import TrackPath
 
 if TYPE_CHECKING:
-    from _typeshed import DataclassInstance
-
     from ..motion.vehicle import Vehicle
-    from ..scenarios.loader import Scenario
+    from .session import Command, DriveSetup
 
 __all__ = ["drive"]
 
@@ -99,44 +86,6 @@ __all__ = ["drive"]
 @functools.lru_cache(maxsize=8)
 def _footprints(vehicle: Vehicle, resolution_m: float) -> OrientedFootprints:
     return oriented_footprints(vehicle, resolution_m)
-
-
-def _merge(cls: type, section_value: Any, user: Any, context: str) -> Any:
-    """Options from the scenario's section overridden by the caller's (instance wins wholesale)."""
-    if user is None:
-        return section_value
-    if isinstance(user, cls):
-        return user
-    if isinstance(user, Mapping):
-        base = {f.name: getattr(section_value, f.name) for f in dataclasses.fields(cls)}
-        base.update(user)
-        return (
-            build_group(cls, base, context)
-            if set(user) <= set(base)
-            else build_group(cls, dict(user), context)
-        )
-    raise InvalidParameter(
-        f"{context}: must be a {cls.__name__} or a mapping, got {type(user).__name__}"
-    )
-
-
-class _Pending:
-    """A re-plan in flight: the future (or the synchronous outcome) and when it was asked."""
-
-    def __init__(
-        self, job: ReplanJob, t_req: float, future: Future | None, outcome: ReplanOutcome | None
-    ) -> None:
-        self.job = job
-        self.t_req = t_req
-        self.future = future
-        self.outcome = outcome
-        self.wall0 = time.perf_counter()
-
-    def result(self) -> ReplanOutcome:
-        if self.outcome is None:
-            assert self.future is not None
-            self.outcome = self.future.result()
-        return self.outcome
 
 
 class _MovingObstacleMonitor:
@@ -315,164 +264,59 @@ class _MovingObstacleMonitor:
 
 
 class _Drive:
-    """One simulated drive (see :func:`drive`)."""
+    """One simulated drive (see :func:`drive`): the true world, the simulated sensor and
+    obstacle roulette, the bicycle model, the collision check and the trajectory record, around
+    the :class:`~.session.DriveSession` that plans, checks, re-plans and steers."""
 
-    def __init__(
-        self,
-        scenario: Scenario,
-        replanner: str,
-        seed: int,
-        opts: DriveOptions,
-        sensor: SensorOptions,
-        roulette: RouletteOptions,
-        tracker: TrackerOptions,
-        speed: SpeedOptions,
-        replan: ReplanOptions,
-    ) -> None:
+    def __init__(self, setup: DriveSetup) -> None:
+        from .session import DriveSession
+
+        scenario = setup.scenario
         self.scn = scenario
-        self.opts = opts
-        self.speed_opts = speed
-        self.replanner_name = replanner
-        self.seed = seed
+        self.opts = setup.options
+        self.speed_opts = setup.speed
+        self.replanner_name = setup.replanner
+        self.seed = setup.seed
         self.vehicle = scenario.vehicle
         self.grid: GridMap = scenario.grid
         self.res = self.grid.resolution
-        self.nominal = speed.nominal_mps or self.vehicle.speed_mps
-        self.latency_model = opts.effective_latency_model
         self.world = World(self.grid, scenario.hidden_obstacles, moving_obstacles_of(scenario))
-        method = replan.method or scenario.planner.method
-        radius = replan.safety_margin_m + (
-            0.0 if get_method(method).checks_body else self.vehicle.inscribed_radius_m
-        )
-        self.planning = PlanningMap(self.grid, self.world.known_cost, radius, scenario.goal)
-        self.sensor = Sensor(self.grid, sensor)
-        self.roulette = Roulette(roulette, seed)
-        self.tracker = Tracker(self.vehicle, tracker, self.nominal)
-        self.replanner = make_replanner(replanner, scenario, self.planning, replan)
-        assert self.vehicle.rear_overhang_m is not None
-        self.front_m = self.vehicle.length_m - self.vehicle.rear_overhang_m
+        self.session = DriveSession.from_setup(setup)
+        self.sensor = Sensor(self.grid, setup.sensor)
+        self.roulette = Roulette(setup.roulette, setup.seed)
         self.body_r = self.vehicle.circumscribed_radius_m
-        # Conservative footprint tables (numba) for the collision monitor's many checks; the
-        # honest collision count against the true map uses the exact checker.
-        self.footprints = _footprints(self.vehicle, self.res)
-        self.terrain = np.asarray(scenario.terrain)
-        groups: tuple[DataclassInstance, ...] = (sensor, roulette, tracker, speed, replan)
-        self.options_record = {
-            "drive": dataclasses.asdict(opts),
-            **{k: dataclasses.asdict(v) for k, v in zip(OPTION_GROUPS, groups, strict=True)},
-        }
-        # state
+        # the simulated vehicle
         self.pose = (float(scenario.start[0]), float(scenario.start[1]), float(scenario.heading))
         self.v = 0.0
         self.t = 0.0
-        self.hint: float | None = None
-        self.track: TrackPath | None = None
-        self.blocked: tuple[float, float | None] | None = None
-        self.pending: _Pending | None = None
-        self.braking = False
-        self.stopping = False
-        self.recovery_left = 0.0
-        # Recovery manoeuvres at one place (a new series once the vehicle drove on).
-        self.recovery = RecoveryBudget(
-            opts.max_recoveries, 2.0 * opts.recovery_backup_m + self.vehicle.length_m
-        )
-        self.recover_for: str | None = None  # a failed re-plan waiting for its back-up
-        self.stuck: ReplanFailure | None = None
-        self.rejected = 0  # re-plans in a row whose path the checker rejected (max_tries)
-        self.max_tries = replan.max_tries
-        self.updates: list[tuple[np.ndarray, np.ndarray]] = []
-        self.replans: list[ReplanRecord] = []
-        self.events: list[dict[str, Any]] = []
-        self.paths: list[tuple[float, np.ndarray]] = []
-        self.changes: list[tuple[float, np.ndarray, np.ndarray]] = []
-        self.rec: dict[str, list[float]] = {
-            k: [] for k in ("t", "x", "y", "yaw", "v", "steer", "cte")
-        }
         self.distance = 0.0
         self.collisions = 0
         self.collisions_by_others = 0
         self.in_contact = False  # a moving obstacle touches the standing vehicle
-        self.moving = _MovingObstacleMonitor(
-            opts, speed, self.nominal, self.front_m, self.vehicle.width_m / 2.0, self.res
-        )
+        self.rec: dict[str, list[float]] = {
+            k: [] for k in ("t", "x", "y", "yaw", "v", "steer", "cte")
+        }
         self._truth_version = -1
-        self._dirty = True
-        self.executor: ThreadPoolExecutor | None = None
 
-    # ------------------------------------------------------------------ helpers
     def event(self, kind: str, **data: Any) -> None:
-        self.events.append(json_ready({"time": round(self.t, 9), "kind": kind, **data}))
+        """An event of the simulation, in the session's event list (one time line)."""
+        self.session.t = self.t
+        self.session.event(kind, **data)
 
-    def job(self, reason: str, s_vehicle: float) -> ReplanJob:
-        assert self.track is not None
-        updates, self.updates = self.updates, []
-        return ReplanJob(
-            reason,
-            self.pose,
-            self.track,
-            s_vehicle,
-            self.blocked,
-            self.planning.snapshot(),
-            updates,
-        )
+    def _sync(self) -> None:
+        """Tell the session the vehicle's state now."""
+        self.session._set(self.t, self.pose, self.v)
 
-    def adopt(self, xy: np.ndarray) -> None:
-        self.track = TrackPath(xy, self.res)
-        self.hint = None
-        self._dirty = True
-        self.paths.append((self.t, np.array(self.track.xy if len(xy) > 4000 else xy)))
+    def command(self) -> Command:
+        """The session's command for the state now."""
+        self._sync()
+        self.session.in_contact = self.in_contact
+        cmd = self.session.command()
+        if cmd.reset_speed:
+            self.v = 0.0
+        return cmd
 
-    def terrain_speed(self) -> float:
-        o = self.speed_opts
-        x, y, _ = self.pose
-        ix, iy = self.grid.world_to_cells((x, y))
-        if not (0 <= ix < self.grid.nx and 0 <= iy < self.grid.ny):
-            return self.nominal
-        c = float(self.terrain[iy, ix])
-        if o.speed_by_cost is not None:
-            for k, v in o.speed_by_cost.items():
-                if abs(k - c) <= 1e-9 * max(1.0, abs(c)):
-                    return v
-        if o.reference_cost is None:
-            return self.nominal
-        return max(o.min_speed_mps, self.nominal * min(1.0, o.reference_cost / c))
-
-    def curvature_speed(self, s_near: float) -> float:
-        """Largest speed from which every curvature limit ahead can still be met by braking."""
-        o = self.speed_opts
-        tp = self.track
-        assert tp is not None
-        horizon = self.nominal**2 / (2.0 * o.decel_mps2) + 1.0
-        a = int(np.searchsorted(tp.s, s_near))
-        b = int(np.searchsorted(tp.s, s_near + horizon, side="right"))
-        if b <= a:
-            return math.inf
-        kap = np.maximum(tp.curvature[a:b], 1e-9)
-        allowed = np.sqrt(
-            o.lateral_accel_mps2 / kap + 2.0 * o.decel_mps2 * np.maximum(tp.s[a:b] - s_near, 0.0)
-        )
-        return float(allowed.min())
-
-    def obstacle_distance(self) -> float:
-        """Distance from the body centre to the nearest known lethal cell (within a window)."""
-        reach = self.tracker.options.proximity_m + self.body_r
-        x, y, yaw = self.pose
-        cx = x + (self.front_m - self.vehicle.length_m / 2.0) * math.cos(yaw)
-        cy = y + (self.front_m - self.vehicle.length_m / 2.0) * math.sin(yaw)
-        g = self.grid
-        gx, gy = g.world_to_grid((cx, cy))
-        r = g.metres_to_cells(reach)
-        x0, x1 = max(0, math.floor(gx - r)), min(g.nx, math.floor(gx + r) + 1)
-        y0, y1 = max(0, math.floor(gy - r)), min(g.ny, math.floor(gy + r) + 1)
-        win = np.isinf(self.planning.known[y0:y1, x0:x1])
-        if not win.any():
-            return math.inf
-        jy, jx = np.nonzero(win)
-        ddx = np.maximum(np.maximum(jx + x0 - gx, gx - (jx + x0 + 1)), 0.0)
-        ddy = np.maximum(np.maximum(jy + y0 - gy, gy - (jy + y0 + 1)), 0.0)
-        half_w = self.vehicle.width_m / 2.0
-        return max(0.0, float(g.cells_to_metres(np.hypot(ddx, ddy).min())) - half_w)
-
+    # ------------------------------------------------------------------ the true world
     def collides(self) -> bool:
         """Exact test of the body rectangle against the true map now."""
         g = self.grid
@@ -496,61 +340,6 @@ class _Drive:
 
     _truth: GridMap | None = None
 
-    def emergency(self) -> bool:
-        """Collision monitor: would tracking the path for the stopping distance hit a known obstacle?
-
-        Rolls the tracker forward on the bicycle model (at the current speed) for the stopping
-        distance at the failsafe deceleration plus ``failsafe_margin_m``, checking the body
-        exactly against the known map. A point-robot path that the car cannot follow (a turn
-        tighter than its lock, a late view of a large obstacle) is caught here before the body
-        touches anything.
-        """
-        o = self.opts
-        reach = (
-            self.v * self.v / (2.0 * o.failsafe_decel_mps2) + o.failsafe_margin_m + self.v * o.dt_s
-        )
-        g = self.grid
-        x, y, _ = self.pose
-        gx, gy = g.world_to_grid((x, y))
-        r = g.metres_to_cells(reach + self.body_r) + 1.0
-        x0, x1 = max(0, math.floor(gx - r)), min(g.nx, math.floor(gx + r) + 1)
-        y0, y1 = max(0, math.floor(gy - r)), min(g.ny, math.floor(gy + r) + 1)
-        at_edge = x0 == 0 or y0 == 0 or x1 == g.nx or y1 == g.ny  # off-map counts as an obstacle
-        if not at_edge and not np.isinf(self.planning.known[y0:y1, x0:x1]).any():
-            return False
-        if self._known_grid is None:
-            self._known_grid = self.grid.with_cost(self.planning.known)
-        assert self.track is not None
-        pose, hint, done = self.pose, self.hint, 0.0
-        step = 0.25 * self.res
-        v = max(self.v, 0.5)
-        steer = 0.0
-        k = 0
-        while done < reach:
-            if k % 2 == 0:  # steer anew every half cell, check every quarter cell
-                cmd = self.tracker.command(pose, v, self.track, hint)
-                hint, steer = cmd.s_near, cmd.steer_rad
-            pose = bicycle_step(pose, steer, step, self.vehicle.wheelbase_m)
-            done += step
-            k += 1
-            if self.footprints.collides(self._known_grid, pose):
-                return True
-        return False
-
-    _known_grid: GridMap | None = None
-
-    def keep_clear_of_moving(self, s_near: float) -> float | None:
-        """Speed cap from the moving-obstacle monitor (None: none), with its events and, after
-        a standstill of ``yield_replan_s``, a re-plan request (reason ``moving-obstacle``)."""
-        assert self.track is not None
-        cap = self.moving.speed_cap(self.t, self.v, self.track, s_near)
-        for kind, data in self.moving.events(self.t, cap, self.v):
-            self.event(kind, **data)
-        if self.moving.wants_replan(self.t, cap, self.v) and self.pending is None:
-            self.event("moving-obstacle-replan")
-            self.request("moving-obstacle", s_near)
-        return cap
-
     def hit_by_other(self, v_start: float) -> bool:
         """Whether the collision now is one a moving obstacle caused: the vehicle stood (nearly)
         still over the step and its body touches no static obstacle (only moving ones)."""
@@ -567,306 +356,47 @@ class _Drive:
 
     _static: tuple[int, GridMap] | None = None
 
-    # ------------------------------------------------------------------ re-planning
-    def request(self, reason: str, s_near: float) -> None:
-        """Start a re-plan (in the worker thread when threaded). After a rejected path the
-        next ``blocked`` request is a ``retry``, which the local re-planner plans in full."""
-        if reason == "blocked" and self.rejected:
-            reason = "retry"
-        job = self.job(reason, s_near)
-        if self.executor is not None:
-            self.pending = _Pending(
-                job, self.t, self.executor.submit(self.replanner.replan, job), None
+    def sense(self, s_near: float) -> tuple[list[Any], np.ndarray, np.ndarray]:
+        """The roulette's new obstacle, then the simulated sensor: the moving obstacles in view
+        and the known-map changes (the session's detections of this step)."""
+        w = self.world
+        track = self.session.track
+        if self.roulette.active and track is not None:
+            ob = self.roulette.spin(
+                self.grid, track.xy, track.s, s_near, self.pose[:2], self.body_r
             )
-        else:
-            self.pending = _Pending(job, self.t, None, self.replanner.replan(job))
-
-    def rejects(self, job: ReplanJob, xy: np.ndarray) -> ReplanFailure | None:
-        """Why the path checker rejects ``xy``, a re-plan's path for ``job``, or None.
-
-        The check is :func:`~.replan.find_blocked` on the job's own snapshot (the map the
-        path was planned on, the vehicle's surroundings at the request exempt, as for
-        planning): a path blocked there would be re-planned again at once, and again -- a
-        loop. A path blocked only by what the sensor saw since is adopted and re-planned as
-        usual.
-        """
-        track = TrackPath(xy, self.res)
-        cost, known = job.snapshot
-        hit = find_blocked(
-            track,
-            0.0,
-            cost,
-            self.grid,
-            np.isinf(known),
-            job.pose[:2],
-            self.planning.radius_m + self.res,
-        )
-        if hit is None:
-            return None
-        px, py = (float(c) for c in track.point_at(hit[0]))
-        return ReplanFailure(
-            FailureKind.REJECTED,
-            f"the {job.reason} re-plan's path is blocked at ({px:.1f}, {py:.1f}) m on the map "
-            "it was planned on",
-            (px, py),
-        )
-
-    def reject(self, why: ReplanFailure) -> ReplanFailure | None:
-        """Count a rejected re-plan (the old path stays); the failure that ends the drive after
-        ``max_tries`` of them in a row, else None (the next try is a full re-plan)."""
-        self.rejected += 1
-        self.event(
-            "replan-rejected",
-            failure_kind=why.kind.value,
-            reason=why.message,
-            tries=self.rejected,
-            max_tries=self.max_tries,
-        )
-        if self.rejected < self.max_tries:
-            return None
-        return ReplanFailure(
-            FailureKind.REPLAN_LOOP,
-            f"{self.rejected} re-plans in a row returned a path the path checker rejects "
-            f"(the last: {why.message}); stopped",
-            why.where_xy,
-        )
-
-    def ready_at(self, until: float) -> float | None:
-        """Simulated time the pending re-plan's path is available, if it is by ``until``."""
-        p = self.pending
-        assert p is not None
-        if self.latency_model == "zero":
-            p.result()
-            return p.t_req
-        if self.latency_model == "fixed":
-            due = p.t_req + self.opts.latency_s
-            if due > until:
-                return None
-            p.result()
-            return due
-        if p.outcome is None and (p.future is None or not p.future.done()):
-            # Still running: its latency is at least the wall time so far.
-            if p.t_req + (time.perf_counter() - p.wall0) > until:
-                return None
-        return p.t_req + p.result().elapsed_s
-
-    def finish_replan(self, ready: float) -> ReplanFailure | None:
-        """Adopt the pending re-plan's outcome; returns the failure that ends the drive, if any.
-
-        A path that the path checker rejects on the map it was planned on (:meth:`rejects`) is
-        not adopted; :meth:`reject` counts it and, after ``ReplanOptions.max_tries`` in a row,
-        stops the drive (kind ``replan-loop``).
-        """
-        p = self.pending
-        assert p is not None
-        out = p.result()
-        self.pending = None
-        rejected = None if out.xy is None else self.rejects(p.job, out.xy)
-        failure = out.failure if rejected is None else rejected
-        self.replans.append(
-            ReplanRecord(
-                p.t_req,
-                out.elapsed_s,
-                ready - p.t_req,
-                out.method,
-                p.job.reason,
-                out.status,
-                out.replanner,
-                out.fallback,
-                out.fallback_reason,
-                "" if out.fallback_failure is None else out.fallback_failure.kind.value,
-                "" if failure is None else failure.kind.value,
-            )
-        )
-        if out.fallback_failure is not None:
-            self.event(
-                "replan-fallback",
-                replanner=out.replanner,
-                fallback=out.fallback,
-                failure_kind=out.fallback_failure.kind.value,
-                reason=out.fallback_reason,
-            )
-        if rejected is not None:
-            return self.reject(rejected)
-        if out.xy is None:
-            if not out.goal_blocked and self.moving.wait_for_way(self.t, self.pose[:2]):
-                # A moving obstacle's cells may close the way for a while: hold and try again.
-                self.event(
-                    "replan-failed-waiting", reason=out.reason, retry_at=self.moving.retry_at
-                )
-                return None
-            if not out.goal_blocked and self.recover_from_pose(out.reason):
-                return None
-            return out.failure or ReplanFailure(
-                FailureKind.NO_PATH, "no path to the goal on the known map", self.pose[:2]
-            )
-        self.rejected = 0
-        self.moving.waits = 0
-        self.adopt(out.xy)
-        if self.braking:
-            self.braking = False
-            self.event("failsafe-resume")
-        return None
-
-    def recover_from_pose(self, reason: str) -> bool:
-        """After a car-like method found no path from the pose: back up, then re-plan.
-
-        The method's search runs from the vehicle's heading; facing a wall or in a pocket
-        narrower than its turns it has no forward way although the goal is still connected to
-        the vehicle on the planning map (:func:`~.recovery.goal_connected`). Then the vehicle
-        brakes to a stop, backs up straight ``recovery_backup_m`` and re-plans with the same
-        method (events ``replan-failed-recovery`` and ``recovery``), at most ``max_recoveries``
-        times in a row (:class:`~.recovery.RecoveryBudget`). Returns whether it does so.
-        """
-        if not getattr(self.replanner, "car_like", False):
-            return False
-        if self.recover_for is not None:
-            return True  # a back-up is already due (this re-plan ran while stopping)
-        grid = self.planning.grid_from(self.planning.snapshot(), self.pose[:2])
-        if not goal_connected(grid, self.pose[:2], self.scn.goal):
-            return False
-        if not self.recovery.available():
-            self.event("recovery-exhausted", reason=reason, recoveries=self.recovery.used)
-            return False
-        self.recover_for = reason
-        self.event("replan-failed-recovery", reason=reason, x=self.pose[0], y=self.pose[1])
-        return True
-
-    def back_up_for_replan(self) -> bool:
-        """Once stopped, start the back-up :meth:`recover_from_pose` asked for."""
-        if self.recover_for is None or self.v >= 0.3 or self.pending is not None:
-            return False
-        self.recover_for = None
-        self.recovery.take()
-        self.recovery_left = self.opts.recovery_backup_m
-        self.event("recovery", x=self.pose[0], y=self.pose[1], after="replan-failed")
-        self.v = 0.0
-        return True
+            if ob is not None:
+                w.add_obstacle(ob)
+                self.event("roulette", center=list(ob.center), size_m=ob.size)
+        ix, iy = self.sensor.visible_cells(self.pose)
+        moving = w.moving_detections(ix, iy)
+        cells, costs = w.sense(ix, iy)
+        return moving, cells, costs
 
     # ------------------------------------------------------------------ motion
-    def control(self) -> tuple[float, float, float, float]:
-        """Steering, target speed, deceleration limit and cross-track error for the state now."""
-        assert self.track is not None
-        o = self.speed_opts
-        cmd = self.tracker.command(
-            self.pose,
-            self.v,
-            self.track,
-            self.hint,
-            self.obstacle_distance() if self.tracker.options.method == "regulated" else math.inf,
-        )
-        self.hint = cmd.s_near
-        target = min(
-            self.nominal, self.terrain_speed(), self.curvature_speed(cmd.s_near), cmd.speed_cap_mps
-        )
-        d_goal = self.track.length - cmd.s_near
-        target = min(target, max(math.sqrt(2.0 * o.decel_mps2 * max(d_goal, 0.0)), o.min_speed_mps))
-        decel = o.decel_mps2
-        if self.in_contact:  # a moving obstacle touches the body: stay still until it has gone
-            return cmd.steer_rad, 0.0, self.opts.failsafe_decel_mps2, cmd.cross_track_m
-        if self.recovery_left > 0.0:
-            return (
-                0.0,
-                -self.opts.recovery_speed_mps,
-                self.opts.failsafe_decel_mps2,
-                cmd.cross_track_m,
-            )
-        if self.recover_for is not None:
-            # A failed re-plan from this pose: stop, then back up and re-plan.
-            if self.back_up_for_replan():
-                o_ = self.opts
-                return 0.0, -o_.recovery_speed_mps, o_.failsafe_decel_mps2, cmd.cross_track_m
-            return cmd.steer_rad, 0.0, self.opts.failsafe_decel_mps2, cmd.cross_track_m
-        cap = self.keep_clear_of_moving(cmd.s_near)
-        if cap is not None:
-            if (
-                cap <= 0.0
-                and self.v < 0.3
-                and self.pending is None
-                and self.moving.should_back_away(self.t, self.pose, self.vehicle)
-            ):
-                # Standing in the obstacle's way: back out of it (not counted as a recovery).
-                self.recovery_left = self.opts.recovery_backup_m
-                self.event("moving-obstacle-evade", x=self.pose[0], y=self.pose[1])
-                return (
-                    0.0,
-                    -self.opts.recovery_speed_mps,
-                    self.opts.failsafe_decel_mps2,
-                    cmd.cross_track_m,
-                )
-            if cap <= 0.0:
-                target, decel = 0.0, self.opts.failsafe_decel_mps2
-            else:
-                target = min(target, cap)
-        if self.emergency():
-            # Held for a moving obstacle: wait for it to pass rather than back up.
-            if self.v < 0.3 and self.pending is None and cap is None:
-                # Stopped and still unable to go on: back up straight, then re-plan (a recovery
-                # behaviour, like nav2's BackUp); give up after max_recoveries.
-                if not self.recovery.available():
-                    self.stuck = ReplanFailure(
-                        FailureKind.STUCK,
-                        f"stuck at ({self.pose[0]:.1f}, {self.pose[1]:.1f}) m: no drivable way on "
-                        f"after {self.recovery.used} recoveries",
-                        self.pose[:2],
-                    )
-                else:
-                    self.recovery.take()
-                    self.recovery_left = self.opts.recovery_backup_m
-                    self.event("recovery", x=self.pose[0], y=self.pose[1])
-                    self.v = 0.0
-                    return (
-                        0.0,
-                        -self.opts.recovery_speed_mps,
-                        self.opts.failsafe_decel_mps2,
-                        cmd.cross_track_m,
-                    )
-            if not self.stopping:
-                self.stopping = True
-                self.event("emergency-stop", speed_mps=self.v)
-                if self.pending is None:
-                    self.request("emergency", cmd.s_near)
-            return cmd.steer_rad, 0.0, self.opts.failsafe_decel_mps2, cmd.cross_track_m
-        self.stopping = False
-        if self.blocked is not None:
-            # Failsafe (report 8.3): stop the body before the blocked part unless a path is ready.
-            d_b = self.blocked[0] - cmd.s_near - self.front_m - self.opts.failsafe_margin_m
-            a = self.opts.failsafe_decel_mps2
-            stop = self.v * self.v / (2.0 * a) + self.v * self.opts.dt_s
-            if d_b <= stop:
-                if not self.braking:
-                    self.braking = True
-                    self.event("failsafe-brake", distance_m=max(d_b, 0.0), speed_mps=self.v)
-                target, decel = 0.0, a
-            else:
-                target = min(target, math.sqrt(2.0 * a * d_b))
-        return cmd.steer_rad, target, decel, cmd.cross_track_m
-
-    def integrate(self, duration: float, steer: float, target: float, decel: float) -> None:
+    def integrate(self, duration: float, cmd: Command) -> None:
+        """Move the simulated vehicle for ``duration`` seconds under ``cmd``."""
         if duration <= 0.0:
             return
         o = self.speed_opts
+        s = self.session
+        steer, target, decel = cmd.steer_rad, cmd.speed_mps, cmd.decel_mps2
         if target < 0.0:
             # Recovery: reverse straight at constant low speed while the known map allows it.
-            dist = min(-target * duration, self.recovery_left)
+            dist = min(-target * duration, s.recovery_left)
             pose = bicycle_step(self.pose, 0.0, -dist, self.vehicle.wheelbase_m)
-            if self._known_grid is None:
-                self._known_grid = self.grid.with_cost(self.planning.known)
-            if dist <= 0.0 or body_overlaps_lethal(self._known_grid, self.vehicle, pose):
-                self.recovery_left = 0.0
+            if dist <= 0.0 or s.reverse_blocked(pose):
+                s.recovery_left = 0.0
             else:
                 self.pose = pose
                 self.distance += dist
-                self.recovery_left -= dist
-                self.v = -target if self.recovery_left > 1e-9 else 0.0
+                s.recovery_left -= dist
+                self.v = -target if s.recovery_left > 1e-9 else 0.0
                 self.v = -self.v
-            if self.recovery_left <= 1e-9:
-                self.recovery_left = 0.0
+            if s.recovery_left <= 1e-9:
                 self.v = 0.0
-                self._dirty = True
-                if self.pending is None:
-                    assert self.track is not None
-                    self.request("recovery", self.track.nearest(*self.pose[:2])[0])
+                self._sync()
+                s.end_backup(self.pose)
             return
         dv = target - self.v
         v1 = self.v + max(-decel * duration, min(o.accel_mps2 * duration, dv))
@@ -874,107 +404,31 @@ class _Drive:
         if dist > 0.0:
             self.pose = bicycle_step(self.pose, steer, dist, self.vehicle.wheelbase_m)
             self.distance += dist
-            self.recovery.drove_forward(dist)
+            s.recovery.drove_forward(dist)
         self.v = max(0.0, v1)
 
     # ------------------------------------------------------------------ the loop
-    def sense_and_scan(self, s_near: float) -> None:
-        w = self.world
-        if self.roulette.active and self.track is not None:
-            ob = self.roulette.spin(
-                self.grid, self.track.xy, self.track.s, s_near, self.pose[:2], self.body_r
-            )
-            if ob is not None:
-                w.add_obstacle(ob)
-                self.event("roulette", center=list(ob.center), size_m=ob.size)
-        ix, iy = self.sensor.visible_cells(self.pose)
-        self.moving.observe(self.t, w.moving_detections(ix, iy))
-        cells, costs = w.sense(ix, iy)
-        if len(cells):
-            self.changes.append((self.t, cells, costs))
-            self._known_grid = None
-            pc, pk = self.planning.apply(cells, costs)
-            if len(pc):
-                if self.replanner_name == "incremental":
-                    self.updates.append((pc, pk))
-                self._dirty = True
-        if self._dirty or self.blocked is not None:
-            assert self.track is not None
-            self.blocked = find_blocked(
-                self.track,
-                s_near,
-                self.planning.cost,
-                self.grid,
-                w.known_lethal,
-                self.pose[:2],
-                self.planning.radius_m + self.res,
-            )
-            self._dirty = False
-
     def run(self, progress: Callable[[float], None] | None = None) -> DriveLog:
         o = self.opts
+        s = self.session
         every = max(1, round(1.0 / o.dt_s))  # progress reports once per simulated second
-        start_job = ReplanJob(
-            "initial",
-            self.pose,
-            TrackPath([self.pose[:2]], self.res),
-            0.0,
-            None,
-            self.planning.snapshot(),
-        )
-        first = self.replanner.initial(start_job)
-        self.event(
-            "initial-plan",
-            method=first.method,
-            replanner=first.replanner,
-            status=first.status,
-            elapsed_s=first.elapsed_s,
-        )
-        if first.xy is None:
-            msg = f"no initial path: {first.reason}"
-            return self.finish(
-                "unreachable", msg if first.failure is None else first.failure.with_message(msg)
-            )
-        self.adopt(first.xy)
+        if not s._start(self.pose, 0.0):
+            assert s.failure is not None
+            return self.finish("unreachable", s.failure)
         self.world.move_to(0.0)
-        goal = self.scn.goal
-        gix, giy = self.grid.world_to_cell(*goal)
         n_steps = math.ceil(o.max_time_s / o.dt_s - 1e-9)
-        if o.threaded:
-            self.executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="terrapath-replan")
         try:
             for k in range(n_steps + 1):
                 self.t = k * o.dt_s
                 if progress is not None and k % every == 0:
                     progress(self.t)
-                assert self.track is not None
-                s_near, cte = self.track.nearest(self.pose[0], self.pose[1], self.hint)
-                self.sense_and_scan(s_near)
-                if np.isinf(self.planning.known[giy, gix]):
-                    return self.finish(
-                        "unreachable",
-                        ReplanFailure(
-                            FailureKind.GOAL_BLOCKED,
-                            f"goal ({goal[0]:g}, {goal[1]:g}) m is covered by an obstacle "
-                            f"(seen at t = {self.t:.1f} s)",
-                            (float(goal[0]), float(goal[1])),
-                        ),
-                    )
-                if self.pending is None and self.recover_for is None:
-                    if len(self.replans) >= o.max_replans:
-                        return self.finish(
-                            "unreachable",
-                            ReplanFailure(
-                                FailureKind.REPLAN_LIMIT,
-                                f"gave up after {o.max_replans} re-plans",
-                                self.pose[:2],
-                            ),
-                        )
-                    if self.blocked is not None and self.t >= self.moving.retry_at:
-                        self.request("blocked", s_near)
-                    elif cte > o.off_course_threshold_m:
-                        self.event("off-course", cross_track_m=cte)
-                        self.request("off-course", s_near)
+                self._sync()
+                s_near, cte = s.locate(self.pose)
+                moving, cells, costs = self.sense(s_near)
+                s.sense(moving, cells, costs, s_near)
+                why = s.check(s_near, cte)
+                if why is not None:
+                    return self.finish("unreachable", why)
                 if k == n_steps:
                     self.record(0.0, cte)
                     return self.finish(
@@ -982,32 +436,24 @@ class _Drive:
                     )
                 remaining = o.dt_s
                 v_start = self.v
-                steer, target, decel, cte = self.control()
-                if self.stuck is not None:
-                    self.record(0.0, cte)
-                    return self.finish("unreachable", self.stuck)
-                self.record(steer, cte)
-                if self.pending is not None:
-                    ready = self.ready_at(self.t + remaining)
+                cmd = self.command()
+                if s.stuck is not None:
+                    self.record(0.0, cmd.cross_track_m)
+                    return self.finish("unreachable", s.stuck)
+                self.record(cmd.steer_rad, cmd.cross_track_m)
+                if s.pending is not None:
+                    ready = s.ready_at(self.t + remaining)
                     if ready is not None:
                         first_part = min(max(ready - self.t, 0.0), remaining)
-                        self.integrate(first_part, steer, target, decel)
+                        self.integrate(first_part, cmd)
                         remaining -= first_part
                         self.t += first_part
-                        why = self.finish_replan(max(ready, self.t))
+                        self._sync()
+                        why = s.adopt_ready(max(ready, self.t))
                         if why is not None:
                             return self.finish("unreachable", why)
-                        self.blocked = find_blocked(
-                            self.track,
-                            self.track.nearest(*self.pose[:2])[0],
-                            self.planning.cost,
-                            self.grid,
-                            self.world.known_lethal,
-                            self.pose[:2],
-                            self.planning.radius_m + self.res,
-                        )
-                        steer, target, decel, _ = self.control()
-                self.integrate(remaining, steer, target, decel)
+                        cmd = self.command()
+                self.integrate(remaining, cmd)
                 self.t = (k + 1) * o.dt_s
                 self.world.move_to(self.t)
                 contact = self.collides()
@@ -1020,7 +466,7 @@ class _Drive:
                     self.in_contact = True
                 elif contact:
                     self.collisions += 1
-                    self.record(0.0, self.track.nearest(*self.pose[:2], self.hint)[1])
+                    self.record(0.0, s.locate(self.pose)[1])
                     return self.finish(
                         "collision",
                         f"the body met an obstacle at ({self.pose[0]:.2f}, "
@@ -1029,13 +475,12 @@ class _Drive:
                 elif self.in_contact:
                     self.in_contact = False
                     self.event("contact-cleared")
-                if math.hypot(self.pose[0] - goal[0], self.pose[1] - goal[1]) <= o.goal_tolerance_m:
-                    self.record(0.0, self.track.nearest(*self.pose[:2], self.hint)[1])
+                if s.at_goal(self.pose):
+                    self.record(0.0, s.locate(self.pose)[1])
                     return self.finish("reached", "")
             raise AssertionError("unreachable loop end")  # pragma: no cover
         finally:
-            if self.executor is not None:
-                self.executor.shutdown(wait=True, cancel_futures=True)
+            s.close()
 
     def record(self, steer: float, cte: float) -> None:
         r = self.rec
@@ -1057,6 +502,7 @@ class _Drive:
         extra = {} if failure is None else {"reason": reason, "failure_kind": failure.kind.value}
         self.event(outcome, **extra)
         r = self.rec
+        s = self.session
         return DriveLog(
             outcome=outcome,
             reason=reason,
@@ -1070,15 +516,15 @@ class _Drive:
             speeds=np.array(r["v"]),
             steering=np.array(r["steer"]),
             cross_track_error=np.array(r["cte"]),
-            replans=self.replans,
-            events=self.events,
-            paths=self.paths,
-            map_changes=self.changes,
+            replans=s.replans,
+            events=s.events,
+            paths=s.paths,
+            map_changes=s.changes,
             true_grid=self.world.true_grid(),
             scenario=getattr(self.scn, "name", ""),
             replanner=self.replanner_name,
             seed=self.seed,
-            options=json_ready(self.options_record),
+            options=json_ready(s.options_record),
         )
 
 
@@ -1098,63 +544,6 @@ def _failure_of(outcome: str, why: ReplanFailure | str) -> ReplanFailure | None:
     if outcome == "reached" and not why:
         return None
     return ReplanFailure(_OUTCOME_KINDS.get(outcome, FailureKind.NO_PATH), why)
-
-
-def _method_and_replanner(
-    scenario: Scenario,
-    method: Any,
-    replanner: str | None,
-    section_replanner: str | None,
-    replan: ReplanOptions,
-) -> tuple[ReplanOptions, str, str]:
-    """The drive's planning method (into ``replan.method``), its checked re-planner, and a note.
-
-    ``method`` wins over ``replan.method``, which wins over the scenario's ``planner.method``;
-    the re-planner is the caller's, else the scenario's ``drive.replanner``, else the method's
-    default (:func:`~terrapath.drive.options.default_replanner`). The scenario's
-    ``drive.replanner`` is a default for the scenario's own method: when the caller chose
-    another method that it cannot drive, the method's default re-planner drives instead, and
-    the note (logged as a ``replanner-default`` event) says so.
-    """
-    if method is not None:
-        get_method(method, "method")
-        replan = dataclasses.replace(replan, method=method)
-    name = replan.method or scenario.planner.method
-    get_method(name, "replan.method" if replan.method else "planner.method")
-    inc = replan.incremental_method
-    if replanner is not None:
-        return replan, check_replanner(name, replanner, inc, "replanner"), ""
-    if section_replanner is None:
-        return replan, default_replanner(name), ""
-    own = name == scenario.planner.method
-    if own or section_replanner in get_method(name).replanners or inc is not None:
-        return replan, check_replanner(name, section_replanner, inc, "drive.replanner"), ""
-    chosen = default_replanner(name)
-    note = (
-        f"the scenario's drive.replanner {section_replanner!r} cannot drive method {name!r}; "
-        f"using its default re-planner {chosen!r}"
-    )
-    return replan, chosen, note
-
-
-def _warm_kernels(sim: _Drive) -> None:
-    """Compile every kernel the drive will call before its simulated clock starts.
-
-    The drive's method (with its planner options), re-planner and incremental planner, and the
-    methods its re-planner may fall back to (a ``fallback_methods`` attribute, if it has one),
-    so that no re-plan's measured latency includes numba compilation (:mod:`.warmup`; once per
-    process).
-    """
-    from .warmup import warm_for_drive
-
-    rp = sim.replanner
-    warm_for_drive(
-        str(getattr(rp, "method", sim.scn.planner.method)),
-        sim.replanner_name,
-        incremental=getattr(rp, "inc_method", None),
-        fallback_methods=tuple(getattr(rp, "fallback_methods", ())),
-        options=getattr(rp, "plan_options", None),
-    )
 
 
 def drive(
@@ -1232,40 +621,10 @@ def drive(
         raise InvalidParameter(
             f"scenario: must be a Scenario, a built-in name or a path, got {type(scenario).__name__}"
         )
-    section = validate_drive_section(getattr(scenario, "drive", None), "drive")
-    if replanner is not None and (not isinstance(replanner, str) or replanner not in REPLANNERS):
-        raise InvalidParameter(
-            f"replanner: must be one of {', '.join(REPLANNERS)}, got {replanner!r}"
-        )
-    seed_v = seed if seed is not None else (section["seed"] if section["seed"] is not None else 0)
-    seed_v = check_int_range("seed", seed_v, 0)
-    groups = {}
-    for key, user in (
-        ("sensor", sensor),
-        ("roulette", roulette),
-        ("tracker", tracker),
-        ("speed", speed),
-        ("replan", replan),
-    ):
-        groups[key] = _merge(OPTION_GROUPS[key], section[key], user, key)
-    groups["replan"], name, note = _method_and_replanner(
-        scenario, method, replanner, section["replanner"], groups["replan"]
+    from .session import resolve_setup
+
+    groups = {"sensor": sensor, "roulette": roulette, "tracker": tracker, "speed": speed}
+    setup = resolve_setup(
+        scenario, replanner, seed, method, {**groups, "replan": replan}, options, drive_options
     )
-    base_opts = _merge(DriveOptions, section["options"], options, "options")
-    if drive_options:
-        base_opts = _merge(DriveOptions, base_opts, drive_options, "drive")
-    sim = _Drive(
-        scenario,
-        name,
-        seed_v,
-        base_opts,
-        groups["sensor"],
-        groups["roulette"],
-        groups["tracker"],
-        groups["speed"],
-        groups["replan"],
-    )
-    if note:
-        sim.event("replanner-default", reason=note)
-    _warm_kernels(sim)
-    return sim.run(progress)
+    return _Drive(setup).run(progress)

@@ -1,0 +1,1244 @@
+"""The on-line driving loop a real vehicle calls: :class:`DriveSession`.
+
+A session holds what the vehicle knows and decides: the known map and the planning map (the
+known map inflated by the safety radius), the path it follows, the re-planner and its worker
+thread, the path checker, the failsafe and the collision monitor on the known map, the moving
+obstacle monitor, the pose recovery and the tracker with its speed limits. Each call of
+:meth:`DriveSession.update` takes the vehicle's pose and what its sensors saw, and returns the
+path to follow and a steering/speed command (:class:`SessionStep`).
+
+:func:`terrapath.drive` is a simulator around this same class: it owns the true world, the
+simulated sensor, the bicycle model and the collision check against the true map, and calls the
+session's stages each time step (:mod:`.simulator`), so the simulated and the real loop share
+every line of re-planning, safety and tracking code.
+
+Detections are given in the grid's terms: ``(cells, costs)`` arrays -- cells ``(K, 2)`` as
+``(ix, iy)`` grid indices and their new cost per metre (``inf``: lethal; a finite cost clears a
+cell) --, or obstacle shapes (:class:`terrapath.maps.obstacles.Obstacle`, world metres), which
+make the cells they cover lethal. Moving obstacles are reported apart, as
+:class:`~terrapath.drive.sensor.Detection` discs in world metres.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import time
+from collections.abc import Mapping, Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..config import check_int_range
+from ..errors import InvalidParameter
+from ..maps.grid import GridMap
+from ..motion.kinematics import bicycle_step
+from ..motion.primitives import body_overlaps_lethal
+from ..search.registry import get_method
+from .failure import FailureKind, ReplanFailure
+from .log import ReplanRecord, json_ready
+from .options import (
+    OPTION_GROUPS,
+    REPLANNERS,
+    DriveOptions,
+    ReplanOptions,
+    RouletteOptions,
+    SensorOptions,
+    SpeedOptions,
+    TrackerOptions,
+    validate_drive_section,
+)
+from .recovery import RecoveryBudget, goal_connected
+from .replan import PlanningMap, ReplanJob, ReplanOutcome, find_blocked, make_replanner
+from .tracker import Tracker, TrackPath
+
+if TYPE_CHECKING:
+    from _typeshed import DataclassInstance
+
+    from ..motion.vehicle import Vehicle
+    from ..path.path import Path
+    from ..scenarios.loader import Scenario
+    from .sensor import Detection
+
+__all__ = ["STATUSES", "Command", "DriveSession", "SessionStep"]
+
+#: Values of :attr:`SessionStep.status`.
+STATUSES = ("driving", "reached", "unreachable")
+
+
+@dataclasses.dataclass(frozen=True)
+class Command:
+    """What the vehicle should do until the next update.
+
+    Attributes
+    ----------
+    steer_rad : float
+        Front-wheel steering angle, rad (positive: left).
+    speed_mps : float
+        Target speed, m/s; negative: back up straight at ``-speed_mps`` (a recovery), for at
+        most ``reverse_m`` metres.
+    decel_mps2 : float
+        Largest deceleration to use on the way to ``speed_mps``, m/s^2.
+    cross_track_m : float
+        Distance from the path, metres.
+    reverse_m : float
+        Metres left to back up (0 when driving forward).
+    reset_speed : bool
+        The session takes the (nearly) standing vehicle as stopped before it backs up.
+    """
+
+    steer_rad: float
+    speed_mps: float
+    decel_mps2: float
+    cross_track_m: float = 0.0
+    reverse_m: float = 0.0
+    reset_speed: bool = False
+
+    @property
+    def brake(self) -> bool:
+        """Whether the command is a stop (target speed 0)."""
+        return self.speed_mps == 0.0
+
+
+@dataclasses.dataclass(frozen=True)
+class SessionStep:
+    """The answer of :meth:`DriveSession.update`.
+
+    Attributes
+    ----------
+    time_s : float
+        The update's time, seconds.
+    status : {"driving", "reached", "unreachable"}
+    command : Command
+        Steering and speed (a stop once the status is not ``driving``).
+    path : Path or None
+        The path followed now (None before a first path).
+    replans : tuple of ReplanRecord
+        The re-plans that finished in this update (adopted, rejected or failed).
+    failure : ReplanFailure or None
+        Why the session gave up (status ``unreachable``).
+    """
+
+    time_s: float
+    status: str
+    command: Command
+    path: Path | None
+    replans: tuple[ReplanRecord, ...] = ()
+    failure: ReplanFailure | None = None
+
+
+def merge_group(cls: type, section_value: Any, user: Any, context: str) -> Any:
+    """Options from the scenario's section overridden by the caller's (instance wins wholesale)."""
+    from .options import build_group
+
+    if user is None:
+        return section_value
+    if isinstance(user, cls):
+        return user
+    if isinstance(user, Mapping):
+        base = {f.name: getattr(section_value, f.name) for f in dataclasses.fields(cls)}
+        base.update(user)
+        return (
+            build_group(cls, base, context)
+            if set(user) <= set(base)
+            else build_group(cls, dict(user), context)
+        )
+    raise InvalidParameter(
+        f"{context}: must be a {cls.__name__} or a mapping, got {type(user).__name__}"
+    )
+
+
+def method_and_replanner(
+    scenario: Scenario,
+    method: Any,
+    replanner: str | None,
+    section_replanner: str | None,
+    replan: ReplanOptions,
+) -> tuple[ReplanOptions, str, str]:
+    """The drive's planning method (into ``replan.method``), its checked re-planner, and a note.
+
+    ``method`` wins over ``replan.method``, which wins over the scenario's ``planner.method``;
+    the re-planner is the caller's, else the scenario's ``drive.replanner``, else the method's
+    default (:func:`~terrapath.drive.options.default_replanner`). The scenario's
+    ``drive.replanner`` is a default for the scenario's own method: when the caller chose
+    another method that it cannot drive, the method's default re-planner drives instead, and
+    the note (logged as a ``replanner-default`` event) says so.
+    """
+    from .options import check_replanner, default_replanner
+
+    if method is not None:
+        get_method(method, "method")
+        replan = dataclasses.replace(replan, method=method)
+    name = replan.method or scenario.planner.method
+    get_method(name, "replan.method" if replan.method else "planner.method")
+    inc = replan.incremental_method
+    if replanner is not None:
+        return replan, check_replanner(name, replanner, inc, "replanner"), ""
+    if section_replanner is None:
+        return replan, default_replanner(name), ""
+    own = name == scenario.planner.method
+    if own or section_replanner in get_method(name).replanners or inc is not None:
+        return replan, check_replanner(name, section_replanner, inc, "drive.replanner"), ""
+    chosen = default_replanner(name)
+    note = (
+        f"the scenario's drive.replanner {section_replanner!r} cannot drive method {name!r}; "
+        f"using its default re-planner {chosen!r}"
+    )
+    return replan, chosen, note
+
+
+@dataclasses.dataclass(frozen=True)
+class DriveSetup:
+    """A drive's checked configuration (shared by :func:`terrapath.drive` and
+    :class:`DriveSession`): the scenario, the re-planner, the seed, the option groups and the
+    note on a re-planner default (empty if none)."""
+
+    scenario: Scenario
+    replanner: str
+    seed: int
+    options: DriveOptions
+    sensor: SensorOptions
+    roulette: RouletteOptions
+    tracker: TrackerOptions
+    speed: SpeedOptions
+    replan: ReplanOptions
+    note: str = ""
+
+
+def _scenario_of(
+    source: Any,
+    goal: Any,
+    vehicle: Vehicle | None,
+    start_pose: Sequence[float] | None,
+    method: str | None,
+) -> Scenario:
+    """The scenario of a session: a loaded one, a name / path, or one made around a GridMap."""
+    if isinstance(source, GridMap):
+        from ..maps.obstacles import FieldOptions
+        from ..motion.vehicle import Vehicle as _Vehicle
+        from ..scenarios.loader import PlannerConfig
+        from ..scenarios.loader import Scenario as _Scenario
+
+        if goal is None:
+            raise InvalidParameter("goal: a session on a GridMap needs a goal (x, y) in metres")
+        gx, gy = _xy("goal", goal)
+        x0, y0, yaw0 = _pose("start_pose", start_pose) if start_pose is not None else (gx, gy, 0.0)
+        cost = np.asarray(source.cost)
+        return _Scenario(
+            name="",
+            source="",
+            grid=source,
+            start=(x0, y0),
+            goal=(gx, gy),
+            heading=yaw0,
+            goal_heading=None,
+            vehicle=vehicle if vehicle is not None else _Vehicle(),
+            planner=PlannerConfig(method or "astar"),
+            obstacles=(),
+            field=FieldOptions(),
+            terrain=np.where(np.isinf(cost), 1.0, cost),
+            field_cost=np.zeros(cost.shape),
+        )
+    if isinstance(source, (str, os.PathLike)):  # a name, or any object with __fspath__
+        from ..scenarios import load_scenario
+
+        source = load_scenario(source)
+    if not hasattr(source, "grid") or not hasattr(source, "vehicle"):
+        raise InvalidParameter(
+            "scenario: must be a Scenario, a built-in name, a path or a GridMap, got "
+            f"{type(source).__name__}"
+        )
+    changes: dict[str, Any] = {}
+    if goal is not None:
+        changes["goal"] = _xy("goal", goal)
+    if vehicle is not None:
+        changes["vehicle"] = vehicle
+    if start_pose is not None:
+        x0, y0, yaw0 = _pose("start_pose", start_pose)
+        changes.update(start=(x0, y0), heading=yaw0)
+    return dataclasses.replace(source, **changes) if changes else source
+
+
+def _xy(name: str, value: Any) -> tuple[float, float]:
+    try:
+        x, y = (float(c) for c in value)
+    except (TypeError, ValueError):
+        raise InvalidParameter(f"{name}: must be (x, y) in metres, got {value!r}") from None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise InvalidParameter(f"{name}: must be finite (x, y) in metres, got {value!r}")
+    return x, y
+
+
+def _pose(name: str, value: Any) -> tuple[float, float, float]:
+    try:
+        x, y, yaw = (float(c) for c in value)
+    except (TypeError, ValueError):
+        raise InvalidParameter(
+            f"{name}: must be (x, y, yaw) in metres and radians, got {value!r}"
+        ) from None
+    if not all(math.isfinite(c) for c in (x, y, yaw)):
+        raise InvalidParameter(f"{name}: must be finite (x, y, yaw), got {value!r}")
+    return x, y, yaw
+
+
+def resolve_setup(
+    scenario: Scenario,
+    replanner: str | None,
+    seed: int | None,
+    method: str | None,
+    groups_in: Mapping[str, Any],
+    options: Any,
+    drive_options: Mapping[str, Any],
+) -> DriveSetup:
+    """Check a drive's arguments against the scenario's ``drive:`` section (see
+    :func:`terrapath.drive` for their meaning) and merge them into a :class:`DriveSetup`."""
+    section = validate_drive_section(getattr(scenario, "drive", None), "drive")
+    if replanner is not None and (not isinstance(replanner, str) or replanner not in REPLANNERS):
+        raise InvalidParameter(
+            f"replanner: must be one of {', '.join(REPLANNERS)}, got {replanner!r}"
+        )
+    seed_v = seed if seed is not None else (section["seed"] if section["seed"] is not None else 0)
+    seed_v = check_int_range("seed", seed_v, 0)
+    groups = {}
+    for key in ("sensor", "roulette", "tracker", "speed", "replan"):
+        groups[key] = merge_group(OPTION_GROUPS[key], section[key], groups_in.get(key), key)
+    groups["replan"], name, note = method_and_replanner(
+        scenario, method, replanner, section["replanner"], groups["replan"]
+    )
+    base_opts = merge_group(DriveOptions, section["options"], options, "options")
+    if drive_options:
+        base_opts = merge_group(DriveOptions, base_opts, drive_options, "drive")
+    return DriveSetup(scenario, name, seed_v, base_opts, note=note, **groups)
+
+
+class _Pending:
+    """A re-plan in flight: the future (or the synchronous outcome) and when it was asked."""
+
+    def __init__(
+        self, job: ReplanJob, t_req: float, future: Future | None, outcome: ReplanOutcome | None
+    ) -> None:
+        self.job = job
+        self.t_req = t_req
+        self.future = future
+        self.outcome = outcome
+        self.wall0 = time.perf_counter()
+
+    def result(self) -> ReplanOutcome:
+        if self.outcome is None:
+            assert self.future is not None
+            self.outcome = self.future.result()
+        return self.outcome
+
+
+class DriveSession:
+    """The on-line loop of one vehicle: known map, re-planning, safety and tracking.
+
+    Feed it the vehicle's pose and what the sensors saw, as often as the control loop runs;
+    each :meth:`update` returns the path to follow and a steering/speed command. Re-planning
+    runs in a worker thread (``threaded=True``, the default) or inline, with the re-planners,
+    fallbacks, path checker, failsafe, recovery and moving-obstacle monitor of
+    :func:`terrapath.drive` (which simulates a vehicle around this same class). Every numba
+    kernel the session may call is compiled at construction (:mod:`.warmup`).
+
+    Parameters
+    ----------
+    scenario_or_grid : Scenario, str, path or GridMap
+        A loaded scenario, a built-in name / YAML path, or a map (then ``goal`` is needed).
+        The map is the known map at the start; a scenario's hidden obstacles are ignored (the
+        sensors find them).
+    goal : (float, float), optional
+        Goal, world metres (default: the scenario's).
+    method : str, optional
+        Planning method (default: ``replan.method``, else the scenario's ``planner.method``,
+        ``"astar"`` on a bare map).
+    replanner : {"incremental", "local", "full"}, optional
+        Default: the scenario's ``drive.replanner``, else the method's default re-planner.
+    vehicle : Vehicle, optional
+        Default: the scenario's, or ``Vehicle()`` on a bare map.
+    start_pose : (x, y, yaw), optional
+        Where the first plan starts (metres, rad). Given, the first path is planned at once;
+        else at the first :meth:`update`, from the pose given there.
+    sensor, roulette, tracker, speed, replan, options, **drive_options
+        The option groups of :func:`terrapath.drive` (``roulette`` and the sensor's geometry
+        only matter to the simulator).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from terrapath import GridMap
+    >>> from terrapath.drive.session import DriveSession
+    >>> s = DriveSession(GridMap(np.ones((20, 40))), goal=(35.0, 10.0), threaded=False)
+    >>> step = s.update((5.0, 10.0, 0.0), speed_mps=0.0, time_s=0.0)
+    >>> step.status, step.path is not None, bool(step.command.speed_mps > 0)
+    ('driving', True, True)
+    >>> s.close()
+    """
+
+    def __init__(
+        self,
+        scenario_or_grid: Any,
+        goal: Sequence[float] | None = None,
+        *,
+        method: str | None = None,
+        replanner: str | None = None,
+        vehicle: Vehicle | None = None,
+        start_pose: Sequence[float] | None = None,
+        sensor: SensorOptions | Mapping[str, Any] | None = None,
+        roulette: RouletteOptions | Mapping[str, Any] | None = None,
+        tracker: TrackerOptions | Mapping[str, Any] | None = None,
+        speed: SpeedOptions | Mapping[str, Any] | None = None,
+        replan: ReplanOptions | Mapping[str, Any] | None = None,
+        options: DriveOptions | Mapping[str, Any] | None = None,
+        **drive_options: Any,
+    ) -> None:
+        scenario = _scenario_of(scenario_or_grid, goal, vehicle, start_pose, method)
+        groups = {
+            "sensor": sensor,
+            "roulette": roulette,
+            "tracker": tracker,
+            "speed": speed,
+            "replan": replan,
+        }
+        setup = resolve_setup(scenario, replanner, None, method, groups, options, drive_options)
+        self._build(setup)
+        self._wall0 = time.perf_counter()
+        if start_pose is not None:
+            self._start(self.pose, 0.0)
+
+    @classmethod
+    def from_setup(cls, setup: DriveSetup) -> DriveSession:
+        """A session of a checked :class:`DriveSetup` (what :func:`terrapath.drive` uses)."""
+        self = cls.__new__(cls)
+        self._build(setup)
+        self._wall0 = time.perf_counter()
+        return self
+
+    def _build(self, setup: DriveSetup) -> None:
+        scenario, opts, speed, replan = setup.scenario, setup.options, setup.speed, setup.replan
+        self.scn = scenario
+        self.setup = setup
+        self.opts = opts
+        self.speed_opts = speed
+        self.replanner_name = setup.replanner
+        self.vehicle = scenario.vehicle
+        self.grid: GridMap = scenario.grid
+        self.res = self.grid.resolution
+        self.nominal = speed.nominal_mps or self.vehicle.speed_mps
+        self.latency_model = opts.effective_latency_model
+        method = replan.method or scenario.planner.method
+        radius = replan.safety_margin_m + (
+            0.0 if get_method(method).checks_body else self.vehicle.inscribed_radius_m
+        )
+        self.planning = PlanningMap(self.grid, self.grid.cost, radius, scenario.goal)
+        self.tracker = Tracker(self.vehicle, setup.tracker, self.nominal)
+        self.replanner = make_replanner(setup.replanner, scenario, self.planning, replan)
+        assert self.vehicle.rear_overhang_m is not None
+        self.front_m = self.vehicle.length_m - self.vehicle.rear_overhang_m
+        self.body_r = self.vehicle.circumscribed_radius_m
+        # Conservative footprint tables (numba) for the collision monitor's many checks.
+        from .simulator import _footprints, _MovingObstacleMonitor
+
+        self.footprints = _footprints(self.vehicle, self.res)
+        self.terrain = np.asarray(scenario.terrain)
+        groups: tuple[DataclassInstance, ...] = (
+            setup.sensor,
+            setup.roulette,
+            setup.tracker,
+            speed,
+            replan,
+        )
+        self.options_record = {
+            "drive": dataclasses.asdict(opts),
+            **{k: dataclasses.asdict(v) for k, v in zip(OPTION_GROUPS, groups, strict=True)},
+        }
+        # state: the vehicle as last reported, and what the session decided
+        self.pose = (float(scenario.start[0]), float(scenario.start[1]), float(scenario.heading))
+        self.v = 0.0
+        self.t = 0.0
+        self.hint: float | None = None
+        self.track: TrackPath | None = None
+        self.blocked: tuple[float, float | None] | None = None
+        self.pending: _Pending | None = None
+        self.braking = False
+        self.stopping = False
+        self.recovery_left = 0.0
+        # Recovery manoeuvres at one place (a new series once the vehicle drove on).
+        self.recovery = RecoveryBudget(
+            opts.max_recoveries, 2.0 * opts.recovery_backup_m + self.vehicle.length_m
+        )
+        self.recover_for: str | None = None  # a failed re-plan waiting for its back-up
+        self.stuck: ReplanFailure | None = None
+        self.rejected = 0  # re-plans in a row whose path the checker rejected (max_tries)
+        self.max_tries = replan.max_tries
+        self.updates: list[tuple[np.ndarray, np.ndarray]] = []
+        self.replans: list[ReplanRecord] = []
+        self.events: list[dict[str, Any]] = []
+        self.paths: list[tuple[float, np.ndarray]] = []
+        self.changes: list[tuple[float, np.ndarray, np.ndarray]] = []
+        self.in_contact = False  # a moving obstacle touches the standing vehicle
+        self.moving = _MovingObstacleMonitor(
+            opts, speed, self.nominal, self.front_m, self.vehicle.width_m / 2.0, self.res
+        )
+        self._dirty = True
+        self.executor: ThreadPoolExecutor | None = None
+        self.status = "driving"
+        self.failure: ReplanFailure | None = None
+        self._path_obj: Path | None = None
+        self._last: tuple[float, tuple[float, float, float]] | None = None
+        if setup.note:
+            self.event("replanner-default", reason=setup.note)
+        self._warm_kernels()
+
+    # ------------------------------------------------------------------ the public loop
+    @property
+    def path(self) -> Path | None:
+        """The path followed now (a :class:`terrapath.Path`), or None before the first plan."""
+        if self.track is None:
+            return None
+        if self._path_obj is None:
+            from ..path.path import Path as _Path
+
+            self._path_obj = _Path.from_xy(self.track.xy)
+        return self._path_obj
+
+    def update(
+        self,
+        pose: Sequence[float],
+        *,
+        speed_mps: float | None = None,
+        detections: Any = None,
+        moving: Sequence[Detection] = (),
+        time_s: float | None = None,
+        contact: bool = False,
+    ) -> SessionStep:
+        """One control cycle: take in the pose and the detections, return path and command.
+
+        Parameters
+        ----------
+        pose : (x, y, yaw)
+            The rear axle's pose, world metres and rad.
+        speed_mps : float, optional
+            Measured speed (negative when backing up); default: from the last pose and time.
+        detections : (cells, costs) or sequence of Obstacle, optional
+            What the sensors saw since the last update: ``cells`` ``(K, 2)`` grid indices
+            ``(ix, iy)`` with their new cost per metre (``inf`` lethal, a finite cost clears
+            a cell), or obstacle shapes in world metres (their cells become lethal).
+        moving : sequence of Detection, optional
+            The moving obstacles seen now (discs, world metres), for the moving-obstacle
+            monitor.
+        time_s : float, optional
+            The time of the pose, seconds; default: wall time since the session was made.
+        contact : bool, default False
+            A moving obstacle touches the body (the vehicle then holds still).
+
+        Returns
+        -------
+        SessionStep
+            Status, command, the current path and the re-plans that finished now.
+
+        Raises
+        ------
+        InvalidParameter
+            A malformed pose, time or detection (the message names the field).
+        """
+        x, y, yaw = _pose("pose", pose)
+        t = time.perf_counter() - self._wall0 if time_s is None else float(time_s)
+        if not math.isfinite(t):
+            raise InvalidParameter(f"time_s: must be a finite number of seconds, got {time_s!r}")
+        if speed_mps is None:
+            if self._last is None or t <= self._last[0]:
+                v = 0.0
+            else:
+                v = math.dist(self._last[1][:2], (x, y)) / (t - self._last[0])
+        else:
+            v = float(speed_mps)
+        cells, costs = self._detected_cells(detections)
+        n_rec = len(self.replans)
+        if self.status != "driving":
+            return self._step(t, Command(0.0, 0.0, self.opts.failsafe_decel_mps2), n_rec)
+        self._odometry((x, y, yaw))
+        self._last = (t, (x, y, yaw))
+        self._set(t, (x, y, yaw), v)
+        self.in_contact = bool(contact)
+        if self.track is None and not self._start(self.pose, t):
+            return self._step(t, Command(0.0, 0.0, self.opts.failsafe_decel_mps2), n_rec)
+        if self.at_goal(self.pose):
+            self.status = "reached"
+            self.event("reached")
+            return self._step(t, Command(0.0, 0.0, self.opts.failsafe_decel_mps2), n_rec)
+        s_near, cte = self.locate(self.pose)
+        self.sense(list(moving), cells, costs, s_near)
+        why = self.check(s_near, cte)
+        cmd = None if why is not None else self.command()
+        if why is None and self.stuck is not None:
+            why = self.stuck
+        if why is None and self.pending is not None:
+            ready = self.ready_at(t)
+            if ready is not None:
+                why = self.adopt_ready(max(ready, t))
+                if why is None:
+                    cmd = self.command()
+        if why is not None:
+            self.give_up(why)
+            cmd = Command(0.0, 0.0, self.opts.failsafe_decel_mps2)
+        assert cmd is not None
+        return self._step(t, cmd, n_rec)
+
+    def close(self) -> None:
+        """Stop the re-planning worker thread (waits for a re-plan in flight)."""
+        if self.executor is not None:
+            self.executor.shutdown(wait=True, cancel_futures=True)
+            self.executor = None
+
+    def __enter__(self) -> DriveSession:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def _step(self, t: float, cmd: Command, n_rec: int) -> SessionStep:
+        return SessionStep(
+            t, self.status, cmd, self.path, tuple(self.replans[n_rec:]), self.failure
+        )
+
+    def give_up(self, why: ReplanFailure) -> None:
+        """End the session: status ``unreachable`` with the typed failure."""
+        self.status = "unreachable"
+        self.failure = why
+
+    def _detected_cells(self, detections: Any) -> tuple[np.ndarray, np.ndarray]:
+        """The known-map changes in ``detections`` (only cells whose cost changes)."""
+        g = self.grid
+        if detections is None:
+            return np.zeros((0, 2), np.int64), np.zeros(0)
+        if (
+            isinstance(detections, tuple)
+            and len(detections) == 2
+            and not hasattr(detections[0], "rasterize")
+        ):
+            cells = np.asarray(detections[0], dtype=np.int64).reshape(-1, 2)
+            costs = np.asarray(detections[1], dtype=np.float64).reshape(-1)
+            if len(costs) != len(cells):
+                raise InvalidParameter(
+                    f"detections: {len(cells)} cells but {len(costs)} costs; expected one "
+                    "cost per (ix, iy) cell"
+                )
+            if len(cells) and (
+                cells.min() < 0 or cells[:, 0].max() >= g.nx or cells[:, 1].max() >= g.ny
+            ):
+                raise InvalidParameter(
+                    f"detections: cells must lie on the {g.nx} x {g.ny} grid, got indices "
+                    f"from {cells.min()} to {cells.max()}"
+                )
+            if np.isnan(costs).any() or (costs <= 0).any():
+                raise InvalidParameter("detections: costs must be > 0 per metre (inf: lethal)")
+        else:
+            obs = [detections] if hasattr(detections, "rasterize") else list(detections)
+            mask = np.zeros(g.shape, dtype=bool)
+            for ob in obs:
+                if not hasattr(ob, "rasterize"):
+                    raise InvalidParameter(
+                        "detections: must be (cells, costs) arrays or Obstacle shapes, got "
+                        f"{type(ob).__name__}"
+                    )
+                mask |= ob.rasterize(g)
+            iy, ix = np.nonzero(mask)
+            cells = np.stack([ix, iy], axis=-1).astype(np.int64)
+            costs = np.full(len(cells), np.inf)
+        old = self.planning.known[cells[:, 1], cells[:, 0]]
+        changed = ~((costs == old) | (np.isinf(costs) & np.isinf(old)))
+        return cells[changed], costs[changed]
+
+    def _odometry(self, pose: tuple[float, float, float]) -> None:
+        """Book the way driven since the last update (a real vehicle's loop)."""
+        if self._last is None:
+            return
+        dist = math.dist(self._last[1][:2], pose[:2])
+        if self.recovery_left > 0.0:
+            self.recovery_left -= dist
+            if self.recovery_left <= 1e-9:
+                self.end_backup(pose)
+        elif dist > 0.0:
+            self.recovery.drove_forward(dist)
+
+    # ------------------------------------------------------------------ the stages
+    # The simulator calls these in the order of its time step; update() calls them for a
+    # real vehicle.
+    def _set(self, t: float, pose: tuple[float, float, float], v: float) -> None:
+        self.t, self.pose, self.v = t, pose, v
+
+    def _start(self, pose: tuple[float, float, float], t: float) -> bool:
+        """The first plan from ``pose``; False (and status ``unreachable``) if none."""
+        self._set(t, pose, self.v)
+        start_job = ReplanJob(
+            "initial",
+            self.pose,
+            TrackPath([self.pose[:2]], self.res),
+            0.0,
+            None,
+            self.planning.snapshot(),
+        )
+        first = self.replanner.initial(start_job)
+        self.event(
+            "initial-plan",
+            method=first.method,
+            replanner=first.replanner,
+            status=first.status,
+            elapsed_s=first.elapsed_s,
+        )
+        if first.xy is None:
+            msg = f"no initial path: {first.reason}"
+            self.give_up(
+                ReplanFailure(FailureKind.NO_PATH, msg)
+                if first.failure is None
+                else first.failure.with_message(msg)
+            )
+            return False
+        self.adopt(first.xy)
+        return True
+
+    def at_goal(self, pose: Sequence[float]) -> bool:
+        """Whether ``pose`` is within ``goal_tolerance_m`` of the goal."""
+        goal = self.scn.goal
+        return math.hypot(pose[0] - goal[0], pose[1] - goal[1]) <= self.opts.goal_tolerance_m
+
+    def locate(self, pose: Sequence[float]) -> tuple[float, float]:
+        """Arc length of the nearest point of the path and the cross-track error there."""
+        assert self.track is not None
+        return self.track.nearest(pose[0], pose[1], self.hint)
+
+    def sense(
+        self,
+        moving: Sequence[Detection],
+        cells: np.ndarray,
+        costs: np.ndarray,
+        s_near: float,
+    ) -> None:
+        """Take in the detections: track the moving obstacles, update the known and planning
+        maps, and scan the path ahead for blocked cells."""
+        self.moving.observe(self.t, moving)
+        if len(cells):
+            self.changes.append((self.t, cells, costs))
+            self._known_grid = None
+            pc, pk = self.planning.apply(cells, costs)
+            if len(pc):
+                if self.replanner_name == "incremental":
+                    self.updates.append((pc, pk))
+                self._dirty = True
+        if self._dirty or self.blocked is not None:
+            self.scan(s_near)
+            self._dirty = False
+
+    def scan(self, s_near: float) -> None:
+        """The path checker on the path ahead of ``s_near`` (:func:`~.replan.find_blocked`)."""
+        assert self.track is not None
+        self.blocked = find_blocked(
+            self.track,
+            s_near,
+            self.planning.cost,
+            self.grid,
+            np.isinf(self.planning.known),
+            self.pose[:2],
+            self.planning.radius_m + self.res,
+        )
+
+    def check(self, s_near: float, cte: float) -> ReplanFailure | None:
+        """The goal covered, the re-plan limit, and the re-plan requests (a blocked path, off
+        course); returns the failure that ends the drive, if any."""
+        goal = self.scn.goal
+        gix, giy = self.grid.world_to_cell(*goal)
+        o = self.opts
+        if np.isinf(self.planning.known[giy, gix]):
+            return ReplanFailure(
+                FailureKind.GOAL_BLOCKED,
+                f"goal ({goal[0]:g}, {goal[1]:g}) m is covered by an obstacle "
+                f"(seen at t = {self.t:.1f} s)",
+                (float(goal[0]), float(goal[1])),
+            )
+        if self.pending is None and self.recover_for is None:
+            if len(self.replans) >= o.max_replans:
+                return ReplanFailure(
+                    FailureKind.REPLAN_LIMIT,
+                    f"gave up after {o.max_replans} re-plans",
+                    self.pose[:2],
+                )
+            if self.blocked is not None and self.t >= self.moving.retry_at:
+                self.request("blocked", s_near)
+            elif cte > o.off_course_threshold_m:
+                self.event("off-course", cross_track_m=cte)
+                self.request("off-course", s_near)
+        return None
+
+    def command(self) -> Command:
+        """The steering and speed command for the state now (see :meth:`control`)."""
+        v0 = self.v
+        steer, target, decel, cte = self.control()
+        return Command(
+            steer,
+            target,
+            decel,
+            cte,
+            self.recovery_left if target < 0.0 else 0.0,
+            target < 0.0 and self.v == 0.0 and v0 != 0.0,
+        )
+
+    def adopt_ready(self, ready: float) -> ReplanFailure | None:
+        """Adopt the pending re-plan's outcome (due at ``ready``) and check the path ahead
+        again; the failure that ends the drive, if any."""
+        why = self.finish_replan(ready)
+        if why is not None:
+            return why
+        assert self.track is not None
+        self.blocked = find_blocked(
+            self.track,
+            self.track.nearest(*self.pose[:2])[0],
+            self.planning.cost,
+            self.grid,
+            np.isinf(self.planning.known),
+            self.pose[:2],
+            self.planning.radius_m + self.res,
+        )
+        return None
+
+    def reverse_blocked(self, pose: tuple[float, float, float]) -> bool:
+        """Whether the body at ``pose`` (backing up) overlaps a known obstacle."""
+        if self._known_grid is None:
+            self._known_grid = self.grid.with_cost(self.planning.known)
+        return body_overlaps_lethal(self._known_grid, self.vehicle, pose)
+
+    def end_backup(self, pose: tuple[float, float, float]) -> None:
+        """A back-up is over (done or blocked): re-plan from ``pose`` (reason ``recovery``)."""
+        self.recovery_left = 0.0
+        self._dirty = True
+        if self.pending is None:
+            assert self.track is not None
+            self.pose = pose
+            self.request("recovery", self.track.nearest(*pose[:2])[0])
+
+    def _warm_kernels(self) -> None:
+        """Compile every kernel the session will call before its clock starts.
+
+        The method (with its planner options), re-planner and incremental planner, and the
+        methods its re-planner may fall back to (a ``fallback_methods`` attribute, if it has
+        one), so that no re-plan's measured latency includes numba compilation
+        (:mod:`.warmup`; once per process).
+        """
+        from .warmup import warm_for_drive
+
+        rp = self.replanner
+        warm_for_drive(
+            str(getattr(rp, "method", self.scn.planner.method)),
+            self.replanner_name,
+            incremental=getattr(rp, "inc_method", None),
+            fallback_methods=tuple(getattr(rp, "fallback_methods", ())),
+            options=getattr(rp, "plan_options", None),
+        )
+
+    # ------------------------------------------------------------------ helpers
+    def event(self, kind: str, **data: Any) -> None:
+        self.events.append(json_ready({"time": round(self.t, 9), "kind": kind, **data}))
+
+    def job(self, reason: str, s_vehicle: float) -> ReplanJob:
+        assert self.track is not None
+        updates, self.updates = self.updates, []
+        return ReplanJob(
+            reason,
+            self.pose,
+            self.track,
+            s_vehicle,
+            self.blocked,
+            self.planning.snapshot(),
+            updates,
+        )
+
+    def adopt(self, xy: np.ndarray) -> None:
+        self.track = TrackPath(xy, self.res)
+        self.hint = None
+        self._dirty = True
+        self.paths.append((self.t, np.array(self.track.xy if len(xy) > 4000 else xy)))
+        self._path_obj = None
+
+    def terrain_speed(self) -> float:
+        o = self.speed_opts
+        x, y, _ = self.pose
+        ix, iy = self.grid.world_to_cells((x, y))
+        if not (0 <= ix < self.grid.nx and 0 <= iy < self.grid.ny):
+            return self.nominal
+        c = float(self.terrain[iy, ix])
+        if o.speed_by_cost is not None:
+            for k, v in o.speed_by_cost.items():
+                if abs(k - c) <= 1e-9 * max(1.0, abs(c)):
+                    return v
+        if o.reference_cost is None:
+            return self.nominal
+        return max(o.min_speed_mps, self.nominal * min(1.0, o.reference_cost / c))
+
+    def curvature_speed(self, s_near: float) -> float:
+        """Largest speed from which every curvature limit ahead can still be met by braking."""
+        o = self.speed_opts
+        tp = self.track
+        assert tp is not None
+        horizon = self.nominal**2 / (2.0 * o.decel_mps2) + 1.0
+        a = int(np.searchsorted(tp.s, s_near))
+        b = int(np.searchsorted(tp.s, s_near + horizon, side="right"))
+        if b <= a:
+            return math.inf
+        kap = np.maximum(tp.curvature[a:b], 1e-9)
+        allowed = np.sqrt(
+            o.lateral_accel_mps2 / kap + 2.0 * o.decel_mps2 * np.maximum(tp.s[a:b] - s_near, 0.0)
+        )
+        return float(allowed.min())
+
+    def obstacle_distance(self) -> float:
+        """Distance from the body centre to the nearest known lethal cell (within a window)."""
+        reach = self.tracker.options.proximity_m + self.body_r
+        x, y, yaw = self.pose
+        cx = x + (self.front_m - self.vehicle.length_m / 2.0) * math.cos(yaw)
+        cy = y + (self.front_m - self.vehicle.length_m / 2.0) * math.sin(yaw)
+        g = self.grid
+        gx, gy = g.world_to_grid((cx, cy))
+        r = g.metres_to_cells(reach)
+        x0, x1 = max(0, math.floor(gx - r)), min(g.nx, math.floor(gx + r) + 1)
+        y0, y1 = max(0, math.floor(gy - r)), min(g.ny, math.floor(gy + r) + 1)
+        win = np.isinf(self.planning.known[y0:y1, x0:x1])
+        if not win.any():
+            return math.inf
+        jy, jx = np.nonzero(win)
+        ddx = np.maximum(np.maximum(jx + x0 - gx, gx - (jx + x0 + 1)), 0.0)
+        ddy = np.maximum(np.maximum(jy + y0 - gy, gy - (jy + y0 + 1)), 0.0)
+        half_w = self.vehicle.width_m / 2.0
+        return max(0.0, float(g.cells_to_metres(np.hypot(ddx, ddy).min())) - half_w)
+
+    def emergency(self) -> bool:
+        """Collision monitor: would tracking the path for the stopping distance hit a known obstacle?
+
+        Rolls the tracker forward on the bicycle model (at the current speed) for the stopping
+        distance at the failsafe deceleration plus ``failsafe_margin_m``, checking the body
+        exactly against the known map. A point-robot path that the car cannot follow (a turn
+        tighter than its lock, a late view of a large obstacle) is caught here before the body
+        touches anything.
+        """
+        o = self.opts
+        reach = (
+            self.v * self.v / (2.0 * o.failsafe_decel_mps2) + o.failsafe_margin_m + self.v * o.dt_s
+        )
+        g = self.grid
+        x, y, _ = self.pose
+        gx, gy = g.world_to_grid((x, y))
+        r = g.metres_to_cells(reach + self.body_r) + 1.0
+        x0, x1 = max(0, math.floor(gx - r)), min(g.nx, math.floor(gx + r) + 1)
+        y0, y1 = max(0, math.floor(gy - r)), min(g.ny, math.floor(gy + r) + 1)
+        at_edge = x0 == 0 or y0 == 0 or x1 == g.nx or y1 == g.ny  # off-map counts as an obstacle
+        if not at_edge and not np.isinf(self.planning.known[y0:y1, x0:x1]).any():
+            return False
+        if self._known_grid is None:
+            self._known_grid = self.grid.with_cost(self.planning.known)
+        assert self.track is not None
+        pose, hint, done = self.pose, self.hint, 0.0
+        step = 0.25 * self.res
+        v = max(self.v, 0.5)
+        steer = 0.0
+        k = 0
+        while done < reach:
+            if k % 2 == 0:  # steer anew every half cell, check every quarter cell
+                cmd = self.tracker.command(pose, v, self.track, hint)
+                hint, steer = cmd.s_near, cmd.steer_rad
+            pose = bicycle_step(pose, steer, step, self.vehicle.wheelbase_m)
+            done += step
+            k += 1
+            if self.footprints.collides(self._known_grid, pose):
+                return True
+        return False
+
+    _known_grid: GridMap | None = None
+
+    def keep_clear_of_moving(self, s_near: float) -> float | None:
+        """Speed cap from the moving-obstacle monitor (None: none), with its events and, after
+        a standstill of ``yield_replan_s``, a re-plan request (reason ``moving-obstacle``)."""
+        assert self.track is not None
+        cap = self.moving.speed_cap(self.t, self.v, self.track, s_near)
+        for kind, data in self.moving.events(self.t, cap, self.v):
+            self.event(kind, **data)
+        if self.moving.wants_replan(self.t, cap, self.v) and self.pending is None:
+            self.event("moving-obstacle-replan")
+            self.request("moving-obstacle", s_near)
+        return cap
+
+    # ------------------------------------------------------------------ re-planning
+    def request(self, reason: str, s_near: float) -> None:
+        """Start a re-plan (in the worker thread when threaded). After a rejected path the
+        next ``blocked`` request is a ``retry``, which the local re-planner plans in full."""
+        if reason == "blocked" and self.rejected:
+            reason = "retry"
+        job = self.job(reason, s_near)
+        if self.opts.threaded and self.executor is None:
+            self.executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="terrapath-replan")
+        if self.executor is not None:
+            self.pending = _Pending(
+                job, self.t, self.executor.submit(self.replanner.replan, job), None
+            )
+        else:
+            self.pending = _Pending(job, self.t, None, self.replanner.replan(job))
+
+    def rejects(self, job: ReplanJob, xy: np.ndarray) -> ReplanFailure | None:
+        """Why the path checker rejects ``xy``, a re-plan's path for ``job``, or None.
+
+        The check is :func:`~.replan.find_blocked` on the job's own snapshot (the map the
+        path was planned on, the vehicle's surroundings at the request exempt, as for
+        planning): a path blocked there would be re-planned again at once, and again -- a
+        loop. A path blocked only by what the sensor saw since is adopted and re-planned as
+        usual.
+        """
+        track = TrackPath(xy, self.res)
+        cost, known = job.snapshot
+        hit = find_blocked(
+            track,
+            0.0,
+            cost,
+            self.grid,
+            np.isinf(known),
+            job.pose[:2],
+            self.planning.radius_m + self.res,
+        )
+        if hit is None:
+            return None
+        px, py = (float(c) for c in track.point_at(hit[0]))
+        return ReplanFailure(
+            FailureKind.REJECTED,
+            f"the {job.reason} re-plan's path is blocked at ({px:.1f}, {py:.1f}) m on the map "
+            "it was planned on",
+            (px, py),
+        )
+
+    def reject(self, why: ReplanFailure) -> ReplanFailure | None:
+        """Count a rejected re-plan (the old path stays); the failure that ends the drive after
+        ``max_tries`` of them in a row, else None (the next try is a full re-plan)."""
+        self.rejected += 1
+        self.event(
+            "replan-rejected",
+            failure_kind=why.kind.value,
+            reason=why.message,
+            tries=self.rejected,
+            max_tries=self.max_tries,
+        )
+        if self.rejected < self.max_tries:
+            return None
+        return ReplanFailure(
+            FailureKind.REPLAN_LOOP,
+            f"{self.rejected} re-plans in a row returned a path the path checker rejects "
+            f"(the last: {why.message}); stopped",
+            why.where_xy,
+        )
+
+    def ready_at(self, until: float) -> float | None:
+        """Simulated time the pending re-plan's path is available, if it is by ``until``."""
+        p = self.pending
+        assert p is not None
+        if self.latency_model == "zero":
+            p.result()
+            return p.t_req
+        if self.latency_model == "fixed":
+            due = p.t_req + self.opts.latency_s
+            if due > until:
+                return None
+            p.result()
+            return due
+        if p.outcome is None and (p.future is None or not p.future.done()):
+            # Still running: its latency is at least the wall time so far.
+            if p.t_req + (time.perf_counter() - p.wall0) > until:
+                return None
+        return p.t_req + p.result().elapsed_s
+
+    def finish_replan(self, ready: float) -> ReplanFailure | None:
+        """Adopt the pending re-plan's outcome; returns the failure that ends the drive, if any.
+
+        A path that the path checker rejects on the map it was planned on (:meth:`rejects`) is
+        not adopted; :meth:`reject` counts it and, after ``ReplanOptions.max_tries`` in a row,
+        stops the drive (kind ``replan-loop``).
+        """
+        p = self.pending
+        assert p is not None
+        out = p.result()
+        self.pending = None
+        rejected = None if out.xy is None else self.rejects(p.job, out.xy)
+        failure = out.failure if rejected is None else rejected
+        self.replans.append(
+            ReplanRecord(
+                p.t_req,
+                out.elapsed_s,
+                ready - p.t_req,
+                out.method,
+                p.job.reason,
+                out.status,
+                out.replanner,
+                out.fallback,
+                out.fallback_reason,
+                "" if out.fallback_failure is None else out.fallback_failure.kind.value,
+                "" if failure is None else failure.kind.value,
+            )
+        )
+        if out.fallback_failure is not None:
+            self.event(
+                "replan-fallback",
+                replanner=out.replanner,
+                fallback=out.fallback,
+                failure_kind=out.fallback_failure.kind.value,
+                reason=out.fallback_reason,
+            )
+        if rejected is not None:
+            return self.reject(rejected)
+        if out.xy is None:
+            if not out.goal_blocked and self.moving.wait_for_way(self.t, self.pose[:2]):
+                # A moving obstacle's cells may close the way for a while: hold and try again.
+                self.event(
+                    "replan-failed-waiting", reason=out.reason, retry_at=self.moving.retry_at
+                )
+                return None
+            if not out.goal_blocked and self.recover_from_pose(out.reason):
+                return None
+            return out.failure or ReplanFailure(
+                FailureKind.NO_PATH, "no path to the goal on the known map", self.pose[:2]
+            )
+        self.rejected = 0
+        self.moving.waits = 0
+        self.adopt(out.xy)
+        if self.braking:
+            self.braking = False
+            self.event("failsafe-resume")
+        return None
+
+    def recover_from_pose(self, reason: str) -> bool:
+        """After a car-like method found no path from the pose: back up, then re-plan.
+
+        The method's search runs from the vehicle's heading; facing a wall or in a pocket
+        narrower than its turns it has no forward way although the goal is still connected to
+        the vehicle on the planning map (:func:`~.recovery.goal_connected`). Then the vehicle
+        brakes to a stop, backs up straight ``recovery_backup_m`` and re-plans with the same
+        method (events ``replan-failed-recovery`` and ``recovery``), at most ``max_recoveries``
+        times in a row (:class:`~.recovery.RecoveryBudget`). Returns whether it does so.
+        """
+        if not getattr(self.replanner, "car_like", False):
+            return False
+        if self.recover_for is not None:
+            return True  # a back-up is already due (this re-plan ran while stopping)
+        grid = self.planning.grid_from(self.planning.snapshot(), self.pose[:2])
+        if not goal_connected(grid, self.pose[:2], self.scn.goal):
+            return False
+        if not self.recovery.available():
+            self.event("recovery-exhausted", reason=reason, recoveries=self.recovery.used)
+            return False
+        self.recover_for = reason
+        self.event("replan-failed-recovery", reason=reason, x=self.pose[0], y=self.pose[1])
+        return True
+
+    def back_up_for_replan(self) -> bool:
+        """Once stopped, start the back-up :meth:`recover_from_pose` asked for."""
+        if self.recover_for is None or self.v >= 0.3 or self.pending is not None:
+            return False
+        self.recover_for = None
+        self.recovery.take()
+        self.recovery_left = self.opts.recovery_backup_m
+        self.event("recovery", x=self.pose[0], y=self.pose[1], after="replan-failed")
+        self.v = 0.0
+        return True
+
+    # ------------------------------------------------------------------ motion
+    def control(self) -> tuple[float, float, float, float]:
+        """Steering, target speed, deceleration limit and cross-track error for the state now."""
+        assert self.track is not None
+        o = self.speed_opts
+        cmd = self.tracker.command(
+            self.pose,
+            self.v,
+            self.track,
+            self.hint,
+            self.obstacle_distance() if self.tracker.options.method == "regulated" else math.inf,
+        )
+        self.hint = cmd.s_near
+        target = min(
+            self.nominal, self.terrain_speed(), self.curvature_speed(cmd.s_near), cmd.speed_cap_mps
+        )
+        d_goal = self.track.length - cmd.s_near
+        target = min(target, max(math.sqrt(2.0 * o.decel_mps2 * max(d_goal, 0.0)), o.min_speed_mps))
+        decel = o.decel_mps2
+        if self.in_contact:  # a moving obstacle touches the body: stay still until it has gone
+            return cmd.steer_rad, 0.0, self.opts.failsafe_decel_mps2, cmd.cross_track_m
+        if self.recovery_left > 0.0:
+            return (
+                0.0,
+                -self.opts.recovery_speed_mps,
+                self.opts.failsafe_decel_mps2,
+                cmd.cross_track_m,
+            )
+        if self.recover_for is not None:
+            # A failed re-plan from this pose: stop, then back up and re-plan.
+            if self.back_up_for_replan():
+                o_ = self.opts
+                return 0.0, -o_.recovery_speed_mps, o_.failsafe_decel_mps2, cmd.cross_track_m
+            return cmd.steer_rad, 0.0, self.opts.failsafe_decel_mps2, cmd.cross_track_m
+        cap = self.keep_clear_of_moving(cmd.s_near)
+        if cap is not None:
+            if (
+                cap <= 0.0
+                and self.v < 0.3
+                and self.pending is None
+                and self.moving.should_back_away(self.t, self.pose, self.vehicle)
+            ):
+                # Standing in the obstacle's way: back out of it (not counted as a recovery).
+                self.recovery_left = self.opts.recovery_backup_m
+                self.event("moving-obstacle-evade", x=self.pose[0], y=self.pose[1])
+                return (
+                    0.0,
+                    -self.opts.recovery_speed_mps,
+                    self.opts.failsafe_decel_mps2,
+                    cmd.cross_track_m,
+                )
+            if cap <= 0.0:
+                target, decel = 0.0, self.opts.failsafe_decel_mps2
+            else:
+                target = min(target, cap)
+        if self.emergency():
+            # Held for a moving obstacle: wait for it to pass rather than back up.
+            if self.v < 0.3 and self.pending is None and cap is None:
+                # Stopped and still unable to go on: back up straight, then re-plan (a recovery
+                # behaviour, like nav2's BackUp); give up after max_recoveries.
+                if not self.recovery.available():
+                    self.stuck = ReplanFailure(
+                        FailureKind.STUCK,
+                        f"stuck at ({self.pose[0]:.1f}, {self.pose[1]:.1f}) m: no drivable way on "
+                        f"after {self.recovery.used} recoveries",
+                        self.pose[:2],
+                    )
+                else:
+                    self.recovery.take()
+                    self.recovery_left = self.opts.recovery_backup_m
+                    self.event("recovery", x=self.pose[0], y=self.pose[1])
+                    self.v = 0.0
+                    return (
+                        0.0,
+                        -self.opts.recovery_speed_mps,
+                        self.opts.failsafe_decel_mps2,
+                        cmd.cross_track_m,
+                    )
+            if not self.stopping:
+                self.stopping = True
+                self.event("emergency-stop", speed_mps=self.v)
+                if self.pending is None:
+                    self.request("emergency", cmd.s_near)
+            return cmd.steer_rad, 0.0, self.opts.failsafe_decel_mps2, cmd.cross_track_m
+        self.stopping = False
+        if self.blocked is not None:
+            # Failsafe (report 8.3): stop the body before the blocked part unless a path is ready.
+            d_b = self.blocked[0] - cmd.s_near - self.front_m - self.opts.failsafe_margin_m
+            a = self.opts.failsafe_decel_mps2
+            stop = self.v * self.v / (2.0 * a) + self.v * self.opts.dt_s
+            if d_b <= stop:
+                if not self.braking:
+                    self.braking = True
+                    self.event("failsafe-brake", distance_m=max(d_b, 0.0), speed_mps=self.v)
+                target, decel = 0.0, a
+            else:
+                target = min(target, math.sqrt(2.0 * a * d_b))
+        return cmd.steer_rad, target, decel, cmd.cross_track_m
