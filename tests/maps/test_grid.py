@@ -121,3 +121,32 @@ def test_with_cost_keeps_geometry():
     h = g.with_cost(np.full((3, 4), 2.0))
     assert (h.resolution, h.origin, h.crs) == (0.25, (1.0, 2.0), "EPSG:32630")
     assert h != g and g == GridMap(np.ones((3, 4)), resolution=0.25, origin=(1.0, 2.0))
+
+
+def test_inflate_is_kept_per_radius_and_not_pickled():
+    """A map returns the same inflated map for the same radius (so per-map search caches hit
+    when a scenario is planned again), keeps two radii, and pickles without them."""
+    import pickle
+
+    cost = np.ones((12, 12))
+    cost[6, 6] = np.inf
+    grid = GridMap(cost, resolution=0.5)
+    a = grid.inflate(1.0)
+    assert grid.inflate(1.0) is a
+    assert a.lethal.sum() > 1 and grid.lethal.sum() == 1  # the source map is untouched
+    b, c = grid.inflate(0.5), grid.inflate(1.5)
+    assert grid.inflate(1.5) is c and grid.inflate(0.5) is b
+    assert grid.inflate(1.0) is not a and grid.inflate(1.0) == a  # evicted, rebuilt equal
+    back = pickle.loads(pickle.dumps(grid))
+    assert back == grid and back.inflate(1.0) == a
+
+
+def test_plan_scenario_reuses_the_inflated_map():
+    from terrapath.scenarios import load_scenario
+    from terrapath.search.planner import plan_scenario
+
+    scn = load_scenario("seed-field")
+    first = plan_scenario(scn, "steering-lattice")
+    assert scn.grid.inflate_for(scn.vehicle) is scn.grid.inflate_for(scn.vehicle)
+    again = plan_scenario(scn, "steering-lattice")
+    assert again.cost == first.cost and np.array_equal(again.path.xy, first.path.xy)

@@ -65,7 +65,10 @@ class GridMap:
     (1, 0)
     """
 
-    __slots__ = ("_cost", "_lethal", "_min_cost", "crs", "origin", "resolution")
+    __slots__ = ("_cost", "_inflated", "_lethal", "_min_cost", "crs", "origin", "resolution")
+
+    #: How many inflated copies (one per radius) a map keeps; see :meth:`inflate`.
+    _INFLATED_KEPT = 2
 
     def __init__(
         self,
@@ -121,6 +124,7 @@ class GridMap:
         self._lethal = lethal
         free = arr[~lethal]
         self._min_cost = float(free.min()) if free.size else math.inf
+        self._inflated: dict[float, GridMap] = {}
 
     # ------------------------------------------------------------------ basic geometry
     @property
@@ -306,11 +310,34 @@ class GridMap:
     def inflate(self, radius_m: float) -> GridMap:
         """Mark lethal every cell whose centre is within ``radius_m`` of a lethal cell.
 
-        For point-robot planners: see :func:`terrapath.maps.costmap.inflate`.
+        For point-robot planners: see :func:`terrapath.maps.costmap.inflate`. A map is
+        immutable, so it keeps the inflated map of its last two radii and returns the same
+        object when asked again: the planners' per-map buffers (keyed on the map's identity)
+        then hit, e.g. when ``plan_scenario`` plans one scenario many times.
+
+        >>> import numpy as np, terrapath as tp
+        >>> grid = tp.GridMap(np.ones((5, 5)))
+        >>> grid.inflate(1.0) is grid.inflate(1.0)
+        True
         """
         from .costmap import inflate
 
-        return inflate(self, radius_m)
+        memo = getattr(self, "_inflated", None)
+        if memo is None:  # a map unpickled without its memo
+            memo = self._inflated = {}
+        key = float(radius_m) if isinstance(radius_m, (int, float)) else None
+        if key is not None and key in memo:
+            return memo[key]
+        out = inflate(self, radius_m)
+        if key is not None:
+            memo[key] = out
+            if len(memo) > self._INFLATED_KEPT:  # drop the oldest; one C-level copy, no loop
+                self._inflated = dict(list(memo.items())[-self._INFLATED_KEPT :])
+        return out
+
+    def __getstate__(self) -> tuple[None, dict[str, Any]]:
+        """Pickle the map without its inflated copies (they are rebuilt on demand)."""
+        return None, {k: getattr(self, k) for k in self.__slots__ if k != "_inflated"}
 
     def inflate_for(self, vehicle: Vehicle) -> GridMap:
         """Inflate by the vehicle's inscribed radius (half its width)."""
