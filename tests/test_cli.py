@@ -227,3 +227,12 @@ def test_drive_bad_input(capsys, argv, needles):
     code, _, err = run(capsys, *argv)
     assert code == 2
     assert_one_line_error(err, *needles)
+
+
+def test_plan_option_that_is_no_planner_option_is_one_line(capsys):
+    """``-o goal_heading=90`` is not a planner option: one line naming it, exit 2, no traceback."""
+    from terrapath.cli import main
+
+    assert main(["plan", "seed-field", "--method", "hybrid-astar", "-o", "goal_heading=90"]) == 2
+    err = capsys.readouterr().err
+    assert "goal_heading" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1

@@ -26,7 +26,6 @@ import math
 import os
 import time
 from collections.abc import Mapping, Sequence
-from concurrent.futures import Future, ThreadPoolExecutor
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -34,11 +33,9 @@ import numpy as np
 from ..config import check_int_range
 from ..errors import InvalidParameter
 from ..maps.grid import GridMap
-from ..motion.kinematics import bicycle_step
-from ..motion.primitives import body_overlaps_lethal
 from ..search.registry import get_method
 from .failure import FailureKind, ReplanFailure
-from .log import ReplanRecord, json_ready
+from .log import ReplanRecord
 from .options import (
     OPTION_GROUPS,
     REPLANNERS,
@@ -50,8 +47,12 @@ from .options import (
     TrackerOptions,
     validate_drive_section,
 )
-from .recovery import RecoveryBudget, goal_connected
-from .replan import PlanningMap, ReplanJob, ReplanOutcome, find_blocked, make_replanner
+from .recorder import Recorder
+from .recovery import RecoveryBudget
+from .replan import PlanningMap, ReplanJob, find_blocked, make_replanner
+from .safety import SafetyMonitor
+from .scheduler import ReplanScheduler
+from .speed import SpeedLimiter
 from .tracker import Tracker, TrackPath
 
 if TYPE_CHECKING:
@@ -313,25 +314,6 @@ def resolve_setup(
     return DriveSetup(scenario, name, seed_v, base_opts, note=note, **groups)
 
 
-class _Pending:
-    """A re-plan in flight: the future (or the synchronous outcome) and when it was asked."""
-
-    def __init__(
-        self, job: ReplanJob, t_req: float, future: Future | None, outcome: ReplanOutcome | None
-    ) -> None:
-        self.job = job
-        self.t_req = t_req
-        self.future = future
-        self.outcome = outcome
-        self.wall0 = time.perf_counter()
-
-    def result(self) -> ReplanOutcome:
-        if self.outcome is None:
-            assert self.future is not None
-            self.outcome = self.future.result()
-        return self.outcome
-
-
 class DriveSession:
     """The on-line loop of one vehicle: known map, re-planning, safety and tracking.
 
@@ -449,10 +431,32 @@ class DriveSession:
             speed,
             replan,
         )
-        self.options_record = {
-            "drive": dataclasses.asdict(opts),
-            **{k: dataclasses.asdict(v) for k, v in zip(OPTION_GROUPS, groups, strict=True)},
-        }
+        self.recorder = Recorder(
+            {
+                "drive": dataclasses.asdict(opts),
+                **{k: dataclasses.asdict(v) for k, v in zip(OPTION_GROUPS, groups, strict=True)},
+            }
+        )
+        self.speed = SpeedLimiter(
+            self.grid,
+            self.terrain,
+            self.vehicle,
+            speed,
+            self.nominal,
+            self.tracker.options.proximity_m,
+        )
+        self.safety = SafetyMonitor(
+            opts, self.grid, self.vehicle, self.tracker, self.footprints, self.event
+        )
+        self.scheduler = ReplanScheduler(
+            self.replanner,
+            opts,
+            self.latency_model,
+            replan.max_tries,
+            self.planning,
+            self.grid,
+            self.event,
+        )
         # state: the vehicle as last reported, and what the session decided
         self.pose = (float(scenario.start[0]), float(scenario.start[1]), float(scenario.heading))
         self.v = 0.0
@@ -460,29 +464,11 @@ class DriveSession:
         self.hint: float | None = None
         self.track: TrackPath | None = None
         self.blocked: tuple[float, float | None] | None = None
-        self.pending: _Pending | None = None
-        self.braking = False
-        self.stopping = False
-        self.recovery_left = 0.0
-        # Recovery manoeuvres at one place (a new series once the vehicle drove on).
-        self.recovery = RecoveryBudget(
-            opts.max_recoveries, 2.0 * opts.recovery_backup_m + self.vehicle.length_m
-        )
-        self.recover_for: str | None = None  # a failed re-plan waiting for its back-up
-        self.stuck: ReplanFailure | None = None
-        self.rejected = 0  # re-plans in a row whose path the checker rejected (max_tries)
-        self.max_tries = replan.max_tries
-        self.updates: list[tuple[np.ndarray, np.ndarray]] = []
-        self.replans: list[ReplanRecord] = []
-        self.events: list[dict[str, Any]] = []
-        self.paths: list[tuple[float, np.ndarray]] = []
-        self.changes: list[tuple[float, np.ndarray, np.ndarray]] = []
         self.in_contact = False  # a moving obstacle touches the standing vehicle
         self.moving = _MovingObstacleMonitor(
             opts, speed, self.nominal, self.front_m, self.vehicle.width_m / 2.0, self.res
         )
         self._dirty = True
-        self.executor: ThreadPoolExecutor | None = None
         self.status = "driving"
         self.failure: ReplanFailure | None = None
         self._path_obj: Path | None = None
@@ -492,6 +478,56 @@ class DriveSession:
         self._warm_kernels()
 
     # ------------------------------------------------------------------ the public loop
+    # What the collaborators hold, under the names the simulator and callers use.
+    @property
+    def replans(self) -> list[ReplanRecord]:
+        """The finished re-plans (:class:`~.log.ReplanRecord`), in order."""
+        return self.recorder.replans
+
+    @property
+    def events(self) -> list[dict[str, Any]]:
+        """The session's events (JSON-ready dicts with ``time`` and ``kind``)."""
+        return self.recorder.events
+
+    @property
+    def paths(self) -> list[tuple[float, np.ndarray]]:
+        """The paths followed, with the time each was adopted."""
+        return self.recorder.paths
+
+    @property
+    def changes(self) -> list[tuple[float, np.ndarray, np.ndarray]]:
+        """The known-map changes: time, cells ``(ix, iy)`` and their new costs."""
+        return self.recorder.changes
+
+    @property
+    def options_record(self) -> dict[str, Any]:
+        """The drive's option groups as plain dicts."""
+        return self.recorder.options_record
+
+    @property
+    def pending(self) -> Any:
+        """The re-plan in flight, or None."""
+        return self.scheduler.pending
+
+    @property
+    def recovery(self) -> RecoveryBudget:
+        """The recovery budget (:class:`~.recovery.RecoveryBudget`)."""
+        return self.safety.recovery
+
+    @property
+    def recovery_left(self) -> float:
+        """Metres left to back up (0 when driving forward)."""
+        return self.safety.recovery_left
+
+    @recovery_left.setter
+    def recovery_left(self, value: float) -> None:
+        self.safety.recovery_left = value
+
+    @property
+    def stuck(self) -> ReplanFailure | None:
+        """The failure of a vehicle that cannot back up any more, or None."""
+        return self.safety.stuck
+
     @property
     def path(self) -> Path | None:
         """The path followed now (a :class:`terrapath.Path`), or None before the first plan."""
@@ -588,9 +624,7 @@ class DriveSession:
 
     def close(self) -> None:
         """Stop the re-planning worker thread (waits for a re-plan in flight)."""
-        if self.executor is not None:
-            self.executor.shutdown(wait=True, cancel_futures=True)
-            self.executor = None
+        self.scheduler.close()
 
     def __enter__(self) -> DriveSession:
         return self
@@ -720,12 +754,12 @@ class DriveSession:
         maps, and scan the path ahead for blocked cells."""
         self.moving.observe(self.t, moving)
         if len(cells):
-            self.changes.append((self.t, cells, costs))
-            self._known_grid = None
+            self.recorder.change(self.t, cells, costs)
+            self.safety.forget_known()
             pc, pk = self.planning.apply(cells, costs)
             if len(pc):
                 if self.replanner_name == "incremental":
-                    self.updates.append((pc, pk))
+                    self.scheduler.updates.append((pc, pk))
                 self._dirty = True
         if self._dirty or self.blocked is not None:
             self.scan(s_near)
@@ -757,7 +791,7 @@ class DriveSession:
                 f"(seen at t = {self.t:.1f} s)",
                 (float(goal[0]), float(goal[1])),
             )
-        if self.pending is None and self.recover_for is None:
+        if self.pending is None and self.safety.recover_for is None:
             if len(self.replans) >= o.max_replans:
                 return ReplanFailure(
                     FailureKind.REPLAN_LIMIT,
@@ -804,9 +838,7 @@ class DriveSession:
 
     def reverse_blocked(self, pose: tuple[float, float, float]) -> bool:
         """Whether the body at ``pose`` (backing up) overlaps a known obstacle."""
-        if self._known_grid is None:
-            self._known_grid = self.grid.with_cost(self.planning.known)
-        return body_overlaps_lethal(self._known_grid, self.vehicle, pose)
+        return self.safety.reverse_blocked(pose, self.planning.known)
 
     def end_backup(self, pose: tuple[float, float, float]) -> None:
         """A back-up is over (done or blocked): re-plan from ``pose`` (reason ``recovery``)."""
@@ -838,11 +870,12 @@ class DriveSession:
 
     # ------------------------------------------------------------------ helpers
     def event(self, kind: str, **data: Any) -> None:
-        self.events.append(json_ready({"time": round(self.t, 9), "kind": kind, **data}))
+        """Log an event at the session's time (:class:`~.recorder.Recorder`)."""
+        self.recorder.event(self.t, kind, **data)
 
     def job(self, reason: str, s_vehicle: float) -> ReplanJob:
         assert self.track is not None
-        updates, self.updates = self.updates, []
+        updates = self.scheduler.take_updates()
         return ReplanJob(
             reason,
             self.pose,
@@ -857,102 +890,13 @@ class DriveSession:
         self.track = TrackPath(xy, self.res)
         self.hint = None
         self._dirty = True
-        self.paths.append((self.t, np.array(self.track.xy if len(xy) > 4000 else xy)))
+        self.recorder.path(self.t, xy, self.track.xy)
         self._path_obj = None
 
-    def terrain_speed(self) -> float:
-        o = self.speed_opts
-        x, y, _ = self.pose
-        ix, iy = self.grid.world_to_cells((x, y))
-        if not (0 <= ix < self.grid.nx and 0 <= iy < self.grid.ny):
-            return self.nominal
-        c = float(self.terrain[iy, ix])
-        if o.speed_by_cost is not None:
-            for k, v in o.speed_by_cost.items():
-                if abs(k - c) <= 1e-9 * max(1.0, abs(c)):
-                    return v
-        if o.reference_cost is None:
-            return self.nominal
-        return max(o.min_speed_mps, self.nominal * min(1.0, o.reference_cost / c))
-
-    def curvature_speed(self, s_near: float) -> float:
-        """Largest speed from which every curvature limit ahead can still be met by braking."""
-        o = self.speed_opts
-        tp = self.track
-        assert tp is not None
-        horizon = self.nominal**2 / (2.0 * o.decel_mps2) + 1.0
-        a = int(np.searchsorted(tp.s, s_near))
-        b = int(np.searchsorted(tp.s, s_near + horizon, side="right"))
-        if b <= a:
-            return math.inf
-        kap = np.maximum(tp.curvature[a:b], 1e-9)
-        allowed = np.sqrt(
-            o.lateral_accel_mps2 / kap + 2.0 * o.decel_mps2 * np.maximum(tp.s[a:b] - s_near, 0.0)
-        )
-        return float(allowed.min())
-
-    def obstacle_distance(self) -> float:
-        """Distance from the body centre to the nearest known lethal cell (within a window)."""
-        reach = self.tracker.options.proximity_m + self.body_r
-        x, y, yaw = self.pose
-        cx = x + (self.front_m - self.vehicle.length_m / 2.0) * math.cos(yaw)
-        cy = y + (self.front_m - self.vehicle.length_m / 2.0) * math.sin(yaw)
-        g = self.grid
-        gx, gy = g.world_to_grid((cx, cy))
-        r = g.metres_to_cells(reach)
-        x0, x1 = max(0, math.floor(gx - r)), min(g.nx, math.floor(gx + r) + 1)
-        y0, y1 = max(0, math.floor(gy - r)), min(g.ny, math.floor(gy + r) + 1)
-        win = np.isinf(self.planning.known[y0:y1, x0:x1])
-        if not win.any():
-            return math.inf
-        jy, jx = np.nonzero(win)
-        ddx = np.maximum(np.maximum(jx + x0 - gx, gx - (jx + x0 + 1)), 0.0)
-        ddy = np.maximum(np.maximum(jy + y0 - gy, gy - (jy + y0 + 1)), 0.0)
-        half_w = self.vehicle.width_m / 2.0
-        return max(0.0, float(g.cells_to_metres(np.hypot(ddx, ddy).min())) - half_w)
-
     def emergency(self) -> bool:
-        """Collision monitor: would tracking the path for the stopping distance hit a known obstacle?
-
-        Rolls the tracker forward on the bicycle model (at the current speed) for the stopping
-        distance at the failsafe deceleration plus ``failsafe_margin_m``, checking the body
-        exactly against the known map. A point-robot path that the car cannot follow (a turn
-        tighter than its lock, a late view of a large obstacle) is caught here before the body
-        touches anything.
-        """
-        o = self.opts
-        reach = (
-            self.v * self.v / (2.0 * o.failsafe_decel_mps2) + o.failsafe_margin_m + self.v * o.dt_s
-        )
-        g = self.grid
-        x, y, _ = self.pose
-        gx, gy = g.world_to_grid((x, y))
-        r = g.metres_to_cells(reach + self.body_r) + 1.0
-        x0, x1 = max(0, math.floor(gx - r)), min(g.nx, math.floor(gx + r) + 1)
-        y0, y1 = max(0, math.floor(gy - r)), min(g.ny, math.floor(gy + r) + 1)
-        at_edge = x0 == 0 or y0 == 0 or x1 == g.nx or y1 == g.ny  # off-map counts as an obstacle
-        if not at_edge and not np.isinf(self.planning.known[y0:y1, x0:x1]).any():
-            return False
-        if self._known_grid is None:
-            self._known_grid = self.grid.with_cost(self.planning.known)
+        """Collision monitor on the known map (:meth:`.safety.SafetyMonitor.emergency`)."""
         assert self.track is not None
-        pose, hint, done = self.pose, self.hint, 0.0
-        step = 0.25 * self.res
-        v = max(self.v, 0.5)
-        steer = 0.0
-        k = 0
-        while done < reach:
-            if k % 2 == 0:  # steer anew every half cell, check every quarter cell
-                cmd = self.tracker.command(pose, v, self.track, hint)
-                hint, steer = cmd.s_near, cmd.steer_rad
-            pose = bicycle_step(pose, steer, step, self.vehicle.wheelbase_m)
-            done += step
-            k += 1
-            if self.footprints.collides(self._known_grid, pose):
-                return True
-        return False
-
-    _known_grid: GridMap | None = None
+        return self.safety.emergency(self.pose, self.v, self.track, self.hint, self.planning.known)
 
     def keep_clear_of_moving(self, s_near: float) -> float | None:
         """Speed cap from the moving-obstacle monitor (None: none), with its events and, after
@@ -970,114 +914,26 @@ class DriveSession:
     def request(self, reason: str, s_near: float) -> None:
         """Start a re-plan (in the worker thread when threaded). After a rejected path the
         next ``blocked`` request is a ``retry``, which the local re-planner plans in full."""
-        if reason == "blocked" and self.rejected:
-            reason = "retry"
-        job = self.job(reason, s_near)
-        if self.opts.threaded and self.executor is None:
-            self.executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="terrapath-replan")
-        if self.executor is not None:
-            self.pending = _Pending(
-                job, self.t, self.executor.submit(self.replanner.replan, job), None
-            )
-        else:
-            self.pending = _Pending(job, self.t, None, self.replanner.replan(job))
-
-    def rejects(self, job: ReplanJob, xy: np.ndarray) -> ReplanFailure | None:
-        """Why the path checker rejects ``xy``, a re-plan's path for ``job``, or None.
-
-        The check is :func:`~.replan.find_blocked` on the job's own snapshot (the map the
-        path was planned on, the vehicle's surroundings at the request exempt, as for
-        planning): a path blocked there would be re-planned again at once, and again -- a
-        loop. A path blocked only by what the sensor saw since is adopted and re-planned as
-        usual.
-        """
-        track = TrackPath(xy, self.res)
-        cost, known = job.snapshot
-        hit = find_blocked(
-            track,
-            0.0,
-            cost,
-            self.grid,
-            np.isinf(known),
-            job.pose[:2],
-            self.planning.radius_m + self.res,
-        )
-        if hit is None:
-            return None
-        px, py = (float(c) for c in track.point_at(hit[0]))
-        return ReplanFailure(
-            FailureKind.REJECTED,
-            f"the {job.reason} re-plan's path is blocked at ({px:.1f}, {py:.1f}) m on the map "
-            "it was planned on",
-            (px, py),
-        )
-
-    def reject(self, why: ReplanFailure) -> ReplanFailure | None:
-        """Count a rejected re-plan (the old path stays); the failure that ends the drive after
-        ``max_tries`` of them in a row, else None (the next try is a full re-plan)."""
-        self.rejected += 1
-        self.event(
-            "replan-rejected",
-            failure_kind=why.kind.value,
-            reason=why.message,
-            tries=self.rejected,
-            max_tries=self.max_tries,
-        )
-        if self.rejected < self.max_tries:
-            return None
-        return ReplanFailure(
-            FailureKind.REPLAN_LOOP,
-            f"{self.rejected} re-plans in a row returned a path the path checker rejects "
-            f"(the last: {why.message}); stopped",
-            why.where_xy,
-        )
+        reason = self.scheduler.reason_for(reason)
+        self.scheduler.submit(self.job(reason, s_near), self.t)
 
     def ready_at(self, until: float) -> float | None:
         """Simulated time the pending re-plan's path is available, if it is by ``until``."""
-        p = self.pending
-        assert p is not None
-        if self.latency_model == "zero":
-            p.result()
-            return p.t_req
-        if self.latency_model == "fixed":
-            due = p.t_req + self.opts.latency_s
-            if due > until:
-                return None
-            p.result()
-            return due
-        if p.outcome is None and (p.future is None or not p.future.done()):
-            # Still running: its latency is at least the wall time so far.
-            if p.t_req + (time.perf_counter() - p.wall0) > until:
-                return None
-        return p.t_req + p.result().elapsed_s
+        return self.scheduler.ready_at(until)
 
     def finish_replan(self, ready: float) -> ReplanFailure | None:
         """Adopt the pending re-plan's outcome; returns the failure that ends the drive, if any.
 
-        A path that the path checker rejects on the map it was planned on (:meth:`rejects`) is
-        not adopted; :meth:`reject` counts it and, after ``ReplanOptions.max_tries`` in a row,
-        stops the drive (kind ``replan-loop``).
+        A path that the path checker rejects on the map it was planned on
+        (:meth:`.scheduler.ReplanScheduler.rejects`) is not adopted; the scheduler counts it
+        and, after ``ReplanOptions.max_tries`` in a row, stops the drive (kind ``replan-loop``).
         """
-        p = self.pending
-        assert p is not None
-        out = p.result()
-        self.pending = None
-        rejected = None if out.xy is None else self.rejects(p.job, out.xy)
+        sch = self.scheduler
+        p, out = sch.take()
+        rejected = None if out.xy is None else sch.rejects(p.job, out.xy)
         failure = out.failure if rejected is None else rejected
-        self.replans.append(
-            ReplanRecord(
-                p.t_req,
-                out.elapsed_s,
-                ready - p.t_req,
-                out.method,
-                p.job.reason,
-                out.status,
-                out.replanner,
-                out.fallback,
-                out.fallback_reason,
-                "" if out.fallback_failure is None else out.fallback_failure.kind.value,
-                "" if failure is None else failure.kind.value,
-            )
+        self.recorder.replan(
+            p.t_req, ready, p.job.reason, out, "" if failure is None else failure.kind.value
         )
         if out.fallback_failure is not None:
             self.event(
@@ -1088,7 +944,7 @@ class DriveSession:
                 reason=out.fallback_reason,
             )
         if rejected is not None:
-            return self.reject(rejected)
+            return sch.reject(rejected)
         if out.xy is None:
             if not out.goal_blocked and self.moving.wait_for_way(self.t, self.pose[:2]):
                 # A moving obstacle's cells may close the way for a while: hold and try again.
@@ -1101,46 +957,27 @@ class DriveSession:
             return out.failure or ReplanFailure(
                 FailureKind.NO_PATH, "no path to the goal on the known map", self.pose[:2]
             )
-        self.rejected = 0
+        sch.rejected = 0
         self.moving.waits = 0
         self.adopt(out.xy)
-        if self.braking:
-            self.braking = False
-            self.event("failsafe-resume")
+        self.safety.resume()
         return None
 
     def recover_from_pose(self, reason: str) -> bool:
-        """After a car-like method found no path from the pose: back up, then re-plan.
-
-        The method's search runs from the vehicle's heading; facing a wall or in a pocket
-        narrower than its turns it has no forward way although the goal is still connected to
-        the vehicle on the planning map (:func:`~.recovery.goal_connected`). Then the vehicle
-        brakes to a stop, backs up straight ``recovery_backup_m`` and re-plans with the same
-        method (events ``replan-failed-recovery`` and ``recovery``), at most ``max_recoveries``
-        times in a row (:class:`~.recovery.RecoveryBudget`). Returns whether it does so.
-        """
-        if not getattr(self.replanner, "car_like", False):
-            return False
-        if self.recover_for is not None:
-            return True  # a back-up is already due (this re-plan ran while stopping)
-        grid = self.planning.grid_from(self.planning.snapshot(), self.pose[:2])
-        if not goal_connected(grid, self.pose[:2], self.scn.goal):
-            return False
-        if not self.recovery.available():
-            self.event("recovery-exhausted", reason=reason, recoveries=self.recovery.used)
-            return False
-        self.recover_for = reason
-        self.event("replan-failed-recovery", reason=reason, x=self.pose[0], y=self.pose[1])
-        return True
+        """After a car-like method found no path from the pose: back up, then re-plan
+        (:meth:`.safety.SafetyMonitor.recover_from_pose`). Returns whether it does so."""
+        return self.safety.recover_from_pose(
+            reason,
+            bool(getattr(self.replanner, "car_like", False)),
+            self.pose,
+            self.scn.goal,
+            self.planning,
+        )
 
     def back_up_for_replan(self) -> bool:
         """Once stopped, start the back-up :meth:`recover_from_pose` asked for."""
-        if self.recover_for is None or self.v >= 0.3 or self.pending is not None:
+        if not self.safety.back_up_for_replan(self.v, self.pending is None, self.pose):
             return False
-        self.recover_for = None
-        self.recovery.take()
-        self.recovery_left = self.opts.recovery_backup_m
-        self.event("recovery", x=self.pose[0], y=self.pose[1], after="replan-failed")
         self.v = 0.0
         return True
 
@@ -1148,36 +985,29 @@ class DriveSession:
     def control(self) -> tuple[float, float, float, float]:
         """Steering, target speed, deceleration limit and cross-track error for the state now."""
         assert self.track is not None
-        o = self.speed_opts
+        o = self.opts
+        sf = self.safety
         cmd = self.tracker.command(
             self.pose,
             self.v,
             self.track,
             self.hint,
-            self.obstacle_distance() if self.tracker.options.method == "regulated" else math.inf,
+            self.speed.obstacle_distance(self.pose, self.planning.known)
+            if self.tracker.options.method == "regulated"
+            else math.inf,
         )
         self.hint = cmd.s_near
-        target = min(
-            self.nominal, self.terrain_speed(), self.curvature_speed(cmd.s_near), cmd.speed_cap_mps
-        )
-        d_goal = self.track.length - cmd.s_near
-        target = min(target, max(math.sqrt(2.0 * o.decel_mps2 * max(d_goal, 0.0)), o.min_speed_mps))
-        decel = o.decel_mps2
+        target = self.speed.target(self.pose, self.track, cmd.s_near, cmd.speed_cap_mps)
+        decel = self.speed_opts.decel_mps2
+        stop = (cmd.steer_rad, 0.0, o.failsafe_decel_mps2, cmd.cross_track_m)
+        back = (0.0, -o.recovery_speed_mps, o.failsafe_decel_mps2, cmd.cross_track_m)
         if self.in_contact:  # a moving obstacle touches the body: stay still until it has gone
-            return cmd.steer_rad, 0.0, self.opts.failsafe_decel_mps2, cmd.cross_track_m
-        if self.recovery_left > 0.0:
-            return (
-                0.0,
-                -self.opts.recovery_speed_mps,
-                self.opts.failsafe_decel_mps2,
-                cmd.cross_track_m,
-            )
-        if self.recover_for is not None:
+            return stop
+        if sf.recovery_left > 0.0:
+            return back
+        if sf.recover_for is not None:
             # A failed re-plan from this pose: stop, then back up and re-plan.
-            if self.back_up_for_replan():
-                o_ = self.opts
-                return 0.0, -o_.recovery_speed_mps, o_.failsafe_decel_mps2, cmd.cross_track_m
-            return cmd.steer_rad, 0.0, self.opts.failsafe_decel_mps2, cmd.cross_track_m
+            return back if self.back_up_for_replan() else stop
         cap = self.keep_clear_of_moving(cmd.s_near)
         if cap is not None:
             if (
@@ -1187,16 +1017,10 @@ class DriveSession:
                 and self.moving.should_back_away(self.t, self.pose, self.vehicle)
             ):
                 # Standing in the obstacle's way: back out of it (not counted as a recovery).
-                self.recovery_left = self.opts.recovery_backup_m
-                self.event("moving-obstacle-evade", x=self.pose[0], y=self.pose[1])
-                return (
-                    0.0,
-                    -self.opts.recovery_speed_mps,
-                    self.opts.failsafe_decel_mps2,
-                    cmd.cross_track_m,
-                )
+                sf.evade(self.pose)
+                return back
             if cap <= 0.0:
-                target, decel = 0.0, self.opts.failsafe_decel_mps2
+                target, decel = 0.0, o.failsafe_decel_mps2
             else:
                 target = min(target, cap)
         if self.emergency():
@@ -1204,41 +1028,16 @@ class DriveSession:
             if self.v < 0.3 and self.pending is None and cap is None:
                 # Stopped and still unable to go on: back up straight, then re-plan (a recovery
                 # behaviour, like nav2's BackUp); give up after max_recoveries.
-                if not self.recovery.available():
-                    self.stuck = ReplanFailure(
-                        FailureKind.STUCK,
-                        f"stuck at ({self.pose[0]:.1f}, {self.pose[1]:.1f}) m: no drivable way on "
-                        f"after {self.recovery.used} recoveries",
-                        self.pose[:2],
-                    )
-                else:
-                    self.recovery.take()
-                    self.recovery_left = self.opts.recovery_backup_m
-                    self.event("recovery", x=self.pose[0], y=self.pose[1])
+                if sf.back_up_or_give_up(self.pose):
                     self.v = 0.0
-                    return (
-                        0.0,
-                        -self.opts.recovery_speed_mps,
-                        self.opts.failsafe_decel_mps2,
-                        cmd.cross_track_m,
-                    )
-            if not self.stopping:
-                self.stopping = True
-                self.event("emergency-stop", speed_mps=self.v)
-                if self.pending is None:
-                    self.request("emergency", cmd.s_near)
-            return cmd.steer_rad, 0.0, self.opts.failsafe_decel_mps2, cmd.cross_track_m
-        self.stopping = False
+                    return back
+            if sf.emergency_stop(self.v) and self.pending is None:
+                self.request("emergency", cmd.s_near)
+            return stop
+        sf.stopping = False
         if self.blocked is not None:
             # Failsafe (report 8.3): stop the body before the blocked part unless a path is ready.
-            d_b = self.blocked[0] - cmd.s_near - self.front_m - self.opts.failsafe_margin_m
-            a = self.opts.failsafe_decel_mps2
-            stop = self.v * self.v / (2.0 * a) + self.v * self.opts.dt_s
-            if d_b <= stop:
-                if not self.braking:
-                    self.braking = True
-                    self.event("failsafe-brake", distance_m=max(d_b, 0.0), speed_mps=self.v)
-                target, decel = 0.0, a
-            else:
-                target = min(target, math.sqrt(2.0 * a * d_b))
+            target, decel = sf.failsafe(
+                self.blocked[0] - cmd.s_near - self.front_m, self.v, target, decel
+            )
         return cmd.steer_rad, target, decel, cmd.cross_track_m

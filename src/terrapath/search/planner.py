@@ -140,5 +140,5 @@ def plan_scenario(scenario: Scenario, method: str | None = None, **options: Any)
         heading=scenario.heading,
         goal_heading=scenario.goal_heading,
         vehicle=scenario.vehicle,
-        **opts,
+        options=opts,  # a mapping: a key that is no option of the method is named in the error
     )
