@@ -520,3 +520,40 @@ def reference_steering_lattice(
         path.append(pos(i, j))
         key = parent_key
     return goal_state[0], path[::-1]
+
+
+__all__ += ["static_body_hits"]
+
+
+def static_body_hits(log, scn) -> int:
+    """Logged poses of a drive whose body meets a static obstacle present at that time.
+
+    The known map, the scenario's hidden obstacles and each roulette obstacle from the time the
+    log says it dropped (``true_grid`` holds every obstacle ever present; a roulette obstacle may
+    appear later where the vehicle once was, so each pose is checked against the obstacles present
+    at its time); moving obstacles are the drive's own check. Exact body check
+    (``body_overlaps_lethal``) at every logged pose.
+    """
+    from terrapath.maps.obstacles import RectangleObstacle
+    from terrapath.motion.primitives import body_overlaps_lethal
+
+    lethal = np.array(scn.grid.lethal)
+    for ob in scn.hidden_obstacles:
+        lethal |= ob.rasterize(scn.grid)
+    arrivals = sorted(
+        (e["time"], RectangleObstacle(tuple(e["center"]), e["size_m"], 1.0))
+        for e in log.events
+        if e["kind"] == "roulette"
+    )
+    hits, k = 0, 0
+    grid = scn.grid.with_cost(np.where(lethal, np.inf, 1.0))
+    for t, pose in zip(log.times, log.poses, strict=True):
+        changed = False
+        while k < len(arrivals) and arrivals[k][0] <= t:
+            lethal |= arrivals[k][1].rasterize(scn.grid)
+            k, changed = k + 1, True
+        if changed:
+            grid = scn.grid.with_cost(np.where(lethal, np.inf, 1.0))
+        hits += body_overlaps_lethal(grid, scn.vehicle, pose)
+    assert (lethal <= log.true_grid.lethal).all()
+    return hits

@@ -9,12 +9,12 @@ import os
 import numpy as np
 import pytest
 
+from reference import static_body_hits
 from terrapath.drive.log import DriveLog
 from terrapath.drive.options import DriveOptions, validate_drive_section
 from terrapath.drive.simulator import drive
 from terrapath.errors import InvalidParameter, ScenarioError
 from terrapath.maps.obstacles import RectangleObstacle
-from terrapath.motion.primitives import body_overlaps_lethal
 from terrapath.scenarios import load_scenario, scenario_from_dict
 
 FULL = os.environ.get("TERRAPATH_FULL") == "1"
@@ -27,33 +27,6 @@ def hidden_field():
     """seed-field with hidden obstacles on its route (the moving animal left out: it can walk
     into a stopped vehicle, which would not be the planner's fault)."""
     return dataclasses.replace(load_scenario("seed-field-hidden"), moving_obstacles=())
-
-
-def _body_hits(log, scn) -> int:
-    """Poses whose body meets an obstacle present at that time (static, hidden, roulette so far).
-
-    ``true_grid`` holds every obstacle ever present; a roulette obstacle may appear later where
-    the vehicle once was, so each pose is checked against the obstacles present at its time."""
-    lethal = np.array(scn.grid.lethal)
-    for ob in scn.hidden_obstacles:
-        lethal |= ob.rasterize(scn.grid)
-    arrivals = sorted(
-        (e["time"], RectangleObstacle(tuple(e["center"]), e["size_m"], 1.0))
-        for e in log.events
-        if e["kind"] == "roulette"
-    )
-    hits, k = 0, 0
-    grid = scn.grid.with_cost(np.where(lethal, np.inf, 1.0))
-    for t, pose in zip(log.times, log.poses, strict=True):
-        changed = False
-        while k < len(arrivals) and arrivals[k][0] <= t:
-            lethal |= arrivals[k][1].rasterize(scn.grid)
-            k, changed = k + 1, True
-        if changed:
-            grid = scn.grid.with_cost(np.where(lethal, np.inf, 1.0))
-        hits += body_overlaps_lethal(grid, scn.vehicle, pose)
-    assert (lethal <= log.true_grid.lethal).all()
-    return hits
 
 
 @pytest.mark.parametrize("replanner", REPLANNERS)
@@ -75,7 +48,7 @@ def test_seeded_drives_never_collide(hidden_field, replanner):
         assert log.outcome in ("reached", "unreachable"), (seed, log.outcome, log.reason)
         if log.outcome == "unreachable":
             assert log.reason
-        assert _body_hits(log, hidden_field) == 0, seed
+        assert static_body_hits(log, hidden_field) == 0, seed
         assert any(e["kind"] == "roulette" for e in log.events) or seed > 3
 
 

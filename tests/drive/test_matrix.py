@@ -19,15 +19,13 @@ import dataclasses
 import functools
 import os
 
-import numpy as np
 import pytest
 
+from reference import static_body_hits
 from terrapath.drive.failure import FailureKind
 from terrapath.drive.log import DriveLog
 from terrapath.drive.options import DriveOptions
 from terrapath.drive.simulator import drive
-from terrapath.maps.obstacles import RectangleObstacle, rasterize_all
-from terrapath.motion.primitives import body_overlaps_lethal
 from terrapath.scenarios import load_scenario
 from terrapath.search.registry import METHODS
 
@@ -87,27 +85,6 @@ def _drive(case: Case) -> DriveLog:
     )
 
 
-def _static_body_hits(log: DriveLog, scn) -> int:
-    """Logged poses whose body meets a static obstacle present at that time (known, hidden, or
-    a roulette obstacle already dropped); moving obstacles are the drive's own check."""
-    lethal = np.array(scn.grid.lethal) | rasterize_all(scn.grid, scn.hidden_obstacles)
-    drops = sorted(
-        (e["time"], RectangleObstacle(tuple(e["center"]), e["size_m"], 1.0))
-        for e in log.events
-        if e["kind"] == "roulette"
-    )
-    hits, k = 0, 0
-    grid = scn.grid.with_cost(np.where(lethal, np.inf, 1.0))
-    for t, pose in zip(log.times, log.poses, strict=True):
-        if k < len(drops) and drops[k][0] <= t:
-            while k < len(drops) and drops[k][0] <= t:
-                lethal |= drops[k][1].rasterize(scn.grid)
-                k += 1
-            grid = scn.grid.with_cost(np.where(lethal, np.inf, 1.0))
-        hits += body_overlaps_lethal(grid, scn.vehicle, pose)
-    return hits
-
-
 def _switch_logged(log: DriveLog, method: str) -> bool:
     """Whether an event of the drive names ``method`` (a logged switch to another method)."""
     return any(method in e.values() for e in log.events)
@@ -119,7 +96,7 @@ def test_matrix_drive(case):
     scn = _scenario(case.scenario)
     where = (str(case), log.outcome, log.reason)
     assert log.collisions == 0, where
-    assert _static_body_hits(log, scn) == 0, where
+    assert static_body_hits(log, scn) == 0, where
     assert log.outcome == "reached" or log.reason, where
     # re-planning never loops: no drive reaches the max_replans cap
     assert log.failure is None or log.failure.kind is not FailureKind.REPLAN_LIMIT, where

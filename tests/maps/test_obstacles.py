@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from terrapath.errors import InvalidParameter
@@ -196,6 +196,14 @@ triangle = st.lists(st.tuples(coord, coord), min_size=3, max_size=6)
 
 @settings(max_examples=50, deadline=None)
 @given(pts=triangle)
+# A sliver of 2e-10 m^2 in cell (17, 12): it meets the interior, and the rasterizer marks it.
+@example(
+    pts=[
+        (2.0, 2.0),
+        (14.643446484850248, 7.205746950316201),
+        (17.78451027365416, 14.928897053301167),
+    ]
+)
 def test_polygon_cells_are_exactly_those_whose_interior_it_meets(pts):
     shapely = pytest.importorskip("shapely")
     from shapely.geometry import Polygon, box
@@ -207,10 +215,15 @@ def test_polygon_cells_are_exactly_those_whose_interior_it_meets(pts):
     mask = PolygonObstacle(pts).rasterize(grid)
     # Oracle: a simple polygon meets a cell's open interior iff their intersection has area.
     tree = shapely.STRtree([box(x, y, x + 1, y + 1) for y in range(20) for x in range(20)])
-    want = np.zeros(400, dtype=bool)
+    # Intersection areas are exact only to rounding: a cell met by more than 1e-9 m^2 must be
+    # marked, a cell met by none (below 1e-12: touching) must not; in between (a sliver at a
+    # vertex) either answer is right to the precision of the oracle.
+    area = np.zeros(400)
     for i in tree.query(poly):
-        want[i] = poly.intersection(tree.geometries[i]).area > 1e-9
-    assert np.array_equal(mask.ravel(), want)
+        area[i] = poly.intersection(tree.geometries[i]).area
+    got = mask.ravel()
+    assert got[area > 1e-9].all()
+    assert not got[area < 1e-12].any()
 
 
 # ---------------------------------------------------------------------- validation

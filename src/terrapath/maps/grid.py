@@ -293,9 +293,12 @@ class GridMap:
         ok = (g[..., 0] >= 0) & (g[..., 0] <= self.nx) & (g[..., 1] >= 0) & (g[..., 1] <= self.ny)
         return bool(ok) if np.ndim(ok) == 0 else ok
 
-    def metres_to_cells(self, distance_m: float) -> float:
-        """A distance in metres expressed in cells (``distance / resolution``)."""
-        return float(distance_m) / self.resolution
+    def metres_to_cells(self, distance_m: Any) -> Any:
+        """A distance or cost in metres expressed in cell units (``distance / resolution``): a
+        float for a number, an array for an array (e.g. a cost-to-go field)."""
+        if np.ndim(distance_m) == 0:
+            return float(distance_m) / self.resolution
+        return np.asarray(distance_m, dtype=np.float64) / self.resolution
 
     def cells_to_metres(self, distance_cells: Any) -> Any:
         """A distance or cost in cell units expressed in metres (``distance * resolution``)."""

@@ -416,7 +416,7 @@ def _grid_term(grid: GridMap, opts: HybridAStarOptions, p: _Poses, ws: Any) -> _
         bw = _backward(grid, ws.flat(*p.goal_cell), ws.flat(*p.start_cell))
         return _GridTerm(mode, bw, ws.hcost, ws.mask, np.zeros(1))
     if mode == 2:
-        hfield = np.ascontiguousarray(cost_to_go(grid, p.goal)).reshape(-1) / grid.resolution
+        hfield = grid.metres_to_cells(np.ascontiguousarray(cost_to_go(grid, p.goal)).reshape(-1))
     else:
         hfield = np.zeros(1)
     return _GridTerm(mode, _Backward(1, 0, 0), np.zeros(1), np.zeros(1, dtype=np.uint8), hfield)
