@@ -5,6 +5,7 @@ and builds its :class:`PlanResult`, endpoint checks, the chunked kernel driver a
 from __future__ import annotations
 
 import math
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -236,29 +237,51 @@ def run_chunked(
 
 
 class WorkspaceCache:
-    """Per-map search buffers kept between queries, most recently used first.
+    """Per-map data kept between queries, most recently used first; safe to use from threads.
 
     An adapter's workspace holds padded arrays and stamp buffers for one map so that a new query
     costs O(1) set-up. Entries are keyed by the map's identity (a :class:`GridMap` is immutable)
     plus any extra key (e.g. the number of heading bins); the ``size`` most recent are kept.
-    Workspaces are not shared safely between threads planning on the same map at once.
+
+    Thread rule (``docs/architecture.md``, "Threads"): an entry that a search *writes* (stamps,
+    parents, queues, a lazily extended backward search) is made with ``per_thread=True``, so
+    each thread has its own entries and two threads planning on one map never share search
+    state. An entry that is only *read* once built (a heuristic field, a jump table) is shared
+    by every thread; it must be complete and read-only before it is stored. The list itself is
+    guarded by a lock, which costs well under a microsecond when uncontended; a factory runs
+    outside the lock, so two threads may both build a missing shared entry (the second one
+    stored wins; both are equal).
     """
 
-    def __init__(self, factory: Callable[..., Any], size: int = 2) -> None:
+    def __init__(self, factory: Callable[..., Any], size: int = 2, *, per_thread: bool = False):
         self._factory = factory
         self._size = size
-        self._items: list[tuple[GridMap, tuple[Any, ...], Any]] = []
+        self._per_thread = per_thread
+        self._lock = threading.Lock()
+        self._shared: list[tuple[GridMap, tuple[Any, ...], Any]] = []
+        self._local = threading.local()
+
+    def _items(self) -> list[tuple[GridMap, tuple[Any, ...], Any]]:
+        if not self._per_thread:
+            return self._shared
+        items: list[tuple[GridMap, tuple[Any, ...], Any]] | None = getattr(
+            self._local, "items", None
+        )
+        if items is None:
+            items = self._local.items = []
+        return items
 
     def get(self, grid: GridMap, *key: Any) -> Any:
         """The workspace of ``(grid, *key)``, built by ``factory(grid, *key)`` if missing."""
-        for i, (g, k, ws) in enumerate(self._items):
-            if g is grid and k == key:
-                if i:
-                    self._items.insert(0, self._items.pop(i))
-                return ws
+        items = self._items()
+        with self._lock:
+            for i, (g, k, ws) in enumerate(items):
+                if g is grid and k == key:
+                    if i:
+                        items.insert(0, items.pop(i))
+                    return ws
         ws = self._factory(grid, *key)
-        self._items.insert(0, (grid, key, ws))
-        del self._items[self._size :]
+        self._store(items, grid, key, ws)
         return ws
 
     def put(self, grid: GridMap, key: tuple[Any, ...], value: Any) -> None:
@@ -267,13 +290,18 @@ class WorkspaceCache:
         The drive's ``incremental`` re-planner keeps a method's heuristic field repaired and puts
         it here for the map the method is about to plan on.
         """
-        self._items = [(g, k, v) for g, k, v in self._items if not (g is grid and k == key)]
-        self._items.insert(0, (grid, key, value))
-        del self._items[self._size :]
+        self._store(self._items(), grid, key, value)
+
+    def _store(self, items: list[Any], grid: GridMap, key: tuple[Any, ...], value: Any) -> None:
+        with self._lock:
+            items[:] = [(g, k, v) for g, k, v in items if not (g is grid and k == key)]
+            items.insert(0, (grid, key, value))
+            del items[self._size :]
 
     def clear(self) -> None:
-        """Drop every entry (e.g. to time a query's set-up in a benchmark)."""
-        self._items.clear()
+        """Drop every entry of this thread, and the shared ones (e.g. to time a query's set-up)."""
+        with self._lock:
+            self._items().clear()
 
 
 class StampedWorkspace:

@@ -327,7 +327,7 @@ def prepare_jps(grid: GridMap) -> dict[str, float]:
     return out
 
 
-_WORKSPACES = WorkspaceCache(_Workspace)
+_WORKSPACES = WorkspaceCache(_Workspace, per_thread=True)
 
 
 def workspace(grid: GridMap) -> _Workspace:

@@ -145,7 +145,7 @@ class _Workspace:
         )
 
 
-_WORKSPACES = WorkspaceCache(_Workspace)
+_WORKSPACES = WorkspaceCache(_Workspace, per_thread=True)
 
 
 def _workspace(grid: GridMap) -> _Workspace:

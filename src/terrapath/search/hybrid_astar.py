@@ -267,7 +267,7 @@ def _new_backward(grid: GridMap, goal_flat: int) -> _Backward:
 
 
 #: Lazy backward searches by (map, padded goal cell), most recently used first.
-_BACKWARD = WorkspaceCache(_new_backward, size=4)
+_BACKWARD = WorkspaceCache(_new_backward, size=4, per_thread=True)
 
 
 def _backward(grid: GridMap, goal_flat: int, target_flat: int) -> _Backward:
@@ -491,7 +491,7 @@ def _new_time_term(
 
 
 #: Time-objective grid terms by (map, padded goal cell, target, vehicle, speed model, full).
-_TIME_TERMS = WorkspaceCache(_new_time_term, size=4)
+_TIME_TERMS = WorkspaceCache(_new_time_term, size=4, per_thread=True)
 
 
 def _time_grid_term(

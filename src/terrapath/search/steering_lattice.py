@@ -359,7 +359,7 @@ class _Workspace(StampedWorkspace):
         self.tag = 0
 
 
-_WORKSPACES = WorkspaceCache(_Workspace)
+_WORKSPACES = WorkspaceCache(_Workspace, per_thread=True)
 
 
 def _workspace(grid: GridMap, nbins: int) -> _Workspace:

@@ -237,7 +237,7 @@ class _Workspace(StampedWorkspace):
         return out
 
 
-_WORKSPACES = WorkspaceCache(_Workspace)
+_WORKSPACES = WorkspaceCache(_Workspace, per_thread=True)
 
 
 def _workspace(grid: GridMap) -> _Workspace:
