@@ -96,11 +96,13 @@ def test_atomic_write_leaves_old_file_or_new_never_half(tmp_path, monkeypatch):
 
 def test_journal_drops_a_line_cut_short_by_a_kill(tmp_path):
     path = tmp_path / "journal.jsonl"
-    path.write_bytes(b'{"run_id": "00000-a", "x": 1}\n{"run_id": "00001-b", "x"')
+    row = {"scenario": "s", "method": "astar", "seed": 0, "status": "ok"}
+    first = json.dumps({"run_id": "00000-a", **row}).encode()
+    path.write_bytes(first + b'\n{"run_id": "00001-b", "scenario"')
     j = Journal(path)
     assert list(j.read()) == ["00000-a"]
     with j:
-        j.append({"run_id": "00001-b", "x": 2})
+        j.append({"run_id": "00001-b", **row})
     assert [json.loads(line)["run_id"] for line in path.read_text().splitlines()] == [
         "00000-a",
         "00001-b",
@@ -219,3 +221,64 @@ def test_builtin_report_specs_run_end_to_end_reduced(tmp_path, name):
         assert exp[0.5] > exp[1.0] > exp[2.0]
     if name == "report-methods":
         assert "time_ms vs astar" in res.summary
+
+
+def _descendants(pid):
+    """Every live descendant of ``pid`` (read from /proc; zombies count as gone)."""
+    kids = {}
+    for d in os.listdir("/proc"):
+        if d.isdigit():
+            try:
+                with open(f"/proc/{d}/stat") as f:
+                    stat = f.read()
+            except OSError:
+                continue
+            fields = stat.rsplit(")", 1)[1].split()
+            kids.setdefault(int(fields[1]), []).append(int(d))
+    out, todo = [], [pid]
+    while todo:
+        for k in kids.get(todo.pop(), []):
+            out.append(k)
+            todo.append(k)
+    return out
+
+
+def _alive(pid):
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc"), reason="needs /proc to find the sweep's processes")
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])
+def test_no_process_outlives_a_killed_sweep(tmp_path, sig):
+    spec, out, proc = _start(tmp_path, 2)
+    try:
+        _wait_rows(out / "journal.jsonl", 1, proc)
+        family = _descendants(proc.pid)  # forkserver, its workers, the resource tracker
+        assert len(family) >= 3, family
+        os.kill(proc.pid, sig)  # the sweep process alone, not its process group
+        proc.wait(timeout=30)
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < 20 and any(_alive(p) for p in family):
+            time.sleep(0.05)
+        assert not [p for p in family if _alive(p)], "processes outlived their sweep"
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+    res = run_sweep(spec, out, workers=1, progress=False)  # and the resume still completes
+    assert res.n_skipped + res.n_ran == 12 and all(r["status"] == "ok" for r in res.rows)
+
+
+def test_a_journal_line_without_a_complete_row_is_run_again(tmp_path):
+    spec = spec_from_dict(SMALL)
+    first = run_sweep(spec, tmp_path, workers=1, progress=False)
+    path = tmp_path / "journal.jsonl"
+    lines = path.read_text().splitlines()
+    bare = json.dumps({"run_id": json.loads(lines[0])["run_id"]})
+    path.write_text("\n".join([bare, *lines[1:]]) + "\n")
+    res = run_sweep(spec, tmp_path, workers=1, progress=False)
+    assert res.n_ran == 1 and res.n_skipped == len(lines) - 1
+    assert _strip(_csv(res.files["csv"])) == _strip(_csv(first.files["csv"]))

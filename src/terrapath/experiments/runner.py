@@ -9,7 +9,10 @@ Execution
   every worker is warm, so timings and throughput figures exclude start-up. At most
   ``2 x workers`` runs are in flight. A worker that dies (killed, out of memory) breaks the pool:
   the runs it may have been running are retried one at a time in a fresh pool, and a run that
-  kills its worker again is recorded as an error; every other run simply goes on.
+  kills its worker again is recorded as an error; every other run simply goes on. Workers end
+  with the sweep: each watches a pipe whose only write end the sweep process holds, so when the
+  sweep dies (SIGTERM, SIGKILL, a crash) its workers exit within milliseconds, and with them the
+  forkserver and the resource tracker, instead of living on under init.
 * **Dask** (``scheduler="tcp://host:8786"`` or ``"local"`` for a ``LocalCluster`` of ``workers``
   single-threaded worker processes): the same function runs on the cluster's workers
   (``client.run`` warms them first). An unreachable address raises
@@ -60,6 +63,10 @@ __all__ = [
 ]
 
 JOURNAL_NAME = "journal.jsonl"
+#: Every journal row has these; a line without them (cut short by hand or an old format) is
+#: not a completed run, so the resume runs it again.
+ROW_KEYS = ("run_id", "scenario", "method", "seed", "status")
+_ORPHAN_EXIT = 75  # a pool worker whose sweep process has gone
 _DIED = "WorkerDied: the worker process running this run died twice"
 
 
@@ -100,7 +107,11 @@ class Journal:
         self._f: Any = None
 
     def read(self) -> dict[str, dict[str, Any]]:
-        """Rows by run id (the first row of a run wins; a cut-short last line is ignored)."""
+        """Rows by run id (the first row of a run wins).
+
+        A cut-short last line, a line that is not JSON and a row without every key of
+        :data:`ROW_KEYS` are ignored: those runs are not complete and run again.
+        """
         rows: dict[str, dict[str, Any]] = {}
         if not self.path.is_file():
             return rows
@@ -112,7 +123,11 @@ class Journal:
                     row = json.loads(line)
                 except ValueError:
                     continue
-                if isinstance(row, dict) and isinstance(row.get("run_id"), str):
+                if (
+                    isinstance(row, dict)
+                    and isinstance(row.get("run_id"), str)
+                    and all(k in row for k in ROW_KEYS)
+                ):
                     rows.setdefault(row["run_id"], row)
         return rows
 
@@ -170,7 +185,27 @@ def warm_worker(
         pass
 
 
-def _pool_init(methods: Sequence[str], drive: bool, barrier: Any) -> None:
+def _exit_with_parent(lifeline: Any) -> None:
+    """Block on the pool's lifeline; end this worker at once when the sweep process is gone.
+
+    Workers are forked by the forkserver, so their parent is not the sweep and
+    ``PR_SET_PDEATHSIG`` cannot help. The sweep holds the lifeline's only write end: when it
+    exits for any reason (SIGKILL included) the read end reports EOF here. ``os._exit`` skips
+    clean-up on purpose -- a worker owns nothing that must be saved (the journal is the sweep's).
+    """
+    try:
+        lifeline.recv_bytes()
+    except (EOFError, OSError):
+        pass
+    os._exit(_ORPHAN_EXIT)
+
+
+def _pool_init(methods: Sequence[str], drive: bool, barrier: Any, lifeline: Any) -> None:
+    import threading
+
+    threading.Thread(
+        target=_exit_with_parent, args=(lifeline,), name="terrapath-lifeline", daemon=True
+    ).start()
     warm_worker(methods, drive)
     try:
         barrier.wait(timeout=600)
@@ -223,11 +258,12 @@ def _run_pool(
         restarts += 1
         n = max(1, min(workers, len(pending) + len(suspects)))
         barrier = ctx.Barrier(n)
+        lifeline_r, lifeline = ctx.Pipe(duplex=False)  # see _exit_with_parent
         pool = ProcessPoolExecutor(
             max_workers=n,
             mp_context=ctx,
             initializer=_pool_init,
-            initargs=(tuple(spec.methods), spec.drive, barrier),
+            initargs=(tuple(spec.methods), spec.drive, barrier, lifeline_r),
         )
         in_flight: dict[Any, Run] = {}
         current: Run | None = None
@@ -267,8 +303,13 @@ def _run_pool(
                     died.add(current.run_id)
                     suspects.append(current)
             suspects.extend(r for r in in_flight.values() if r not in suspects)
+        except BaseException:
+            lifeline.close()  # interrupted: the workers stop now rather than finish their runs
+            raise
         finally:
             pool.shutdown(wait=True, cancel_futures=True)
+            lifeline.close()
+            lifeline_r.close()
     return max(restarts, 0)
 
 
