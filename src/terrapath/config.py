@@ -38,6 +38,7 @@ import numpy as np
 from .errors import InvalidParameter, PathPart
 
 __all__ = [
+    "EXPONENT_NUMBER",
     "Name",
     "OptionInfo",
     "Spec",
@@ -57,6 +58,7 @@ __all__ = [
     "options_table",
     "spec_of",
     "validate_options",
+    "yaml_number",
 ]
 
 if TYPE_CHECKING:
@@ -90,11 +92,37 @@ def _is_number(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
+#: A number in exponent notation, the forms YAML 1.1 (PyYAML) reads as strings: ``1e-3``,
+#: ``2E5``, ``1.5e3`` (YAML 1.1 wants a dot and a signed exponent). Nothing else in a string
+#: is taken for a number: ``"5"``, ``"0.5"``, ``"inf"`` or ``"1e"`` stay strings.
+EXPONENT_NUMBER = re.compile(r"[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)[eE][-+]?[0-9]+")
+
+
+def yaml_number(value: Any) -> Any:
+    """``value`` as a float if it is a string in exponent notation (:data:`EXPONENT_NUMBER`),
+    else ``value`` unchanged.
+
+    PyYAML implements YAML 1.1, which reads ``max_time_s: 1e-3`` as the *string* ``"1e-3"``
+    (YAML 1.2 and JSON read a number); every place that expects a number accepts such a string.
+
+    >>> yaml_number("1e-3"), yaml_number("2E5"), yaml_number("0.5"), yaml_number(7)
+    (0.001, 200000.0, '0.5', 7)
+    """
+    if isinstance(value, str) and EXPONENT_NUMBER.fullmatch(value.strip()):
+        return float(value)
+    return value
+
+
 def check_finite(name: Name, value: Any) -> float:
-    """Return ``value`` as float, or raise if it is not a finite number."""
+    """Return ``value`` as float, or raise if it is not a finite number.
+
+    A string in exponent notation (``"1e-3"``, as YAML 1.1 reads ``1e-3``) is that number
+    (:func:`yaml_number`); other strings, booleans and non-finite values are refused.
+    """
+    number = yaml_number(value)
     try:
-        ok = _is_number(value) or hasattr(value, "__float__")
-        f = float(value) if ok else math.nan
+        ok = _is_number(number) or hasattr(number, "__float__")
+        f = float(number) if ok else math.nan
     except (TypeError, ValueError):
         f = math.nan
     if not math.isfinite(f) or isinstance(value, bool):

@@ -20,6 +20,7 @@ __all__ = [
     "StartBlocked",
     "TerrapathError",
     "format_path",
+    "format_value",
 ]
 
 
@@ -35,6 +36,48 @@ class _NoValue:
 
 
 NO_VALUE: Any = _NoValue()
+
+
+def _plain(value: Any, depth: int = 0) -> tuple[Any, bool]:
+    """``value`` with NumPy arrays and scalars as plain Python lists and numbers, and whether
+    anything was converted (a big array keeps only its first values)."""
+    if type(value).__module__ == "numpy" and hasattr(value, "tolist"):
+        size = getattr(value, "size", 1)
+        if size > 64:  # never list a whole map: the first values tell enough
+            return value.reshape(-1)[:16].tolist(), True
+        return value.tolist(), True
+    if type(value) in (list, tuple) and depth < 4 and len(value) <= 64:
+        parts = [_plain(v, depth + 1) for v in value]
+        if any(changed for _, changed in parts):
+            return type(value)(p for p, _ in parts), True
+    return value, False
+
+
+def format_value(value: Any, limit: int = 120) -> str:
+    """One line showing ``value`` in a message: ``repr``, with NumPy values as plain numbers.
+
+    A NumPy array shows as the list of its values (``[1.0, 2.0, 3.0]``, not numpy's ``array(...)``
+    repr, which spans a line per row), cut at ``limit`` characters, and a NumPy scalar as the
+    number. Other values are their ``repr`` (on one line).
+
+    >>> import numpy as np
+    >>> format_value(np.array([[1.0], [2.0]]))
+    '[[1.0], [2.0]]'
+    >>> format_value((np.float64(50.0), np.float64(1.0))), format_value(-3), format_value("1e-3")
+    ('(50.0, 1.0)', '-3', "'1e-3'")
+    >>> format_value(np.arange(1e4).reshape(100, 100))
+    'an array of shape (100, 100): [0.0, 1.0, 2.0, ..., 15.0, ...'
+    """
+    plain, changed = _plain(value)
+    text = repr(plain)
+    if "\n" in text:
+        text = " ".join(text.split())
+    shape: Any = getattr(value, "shape", None)
+    if changed and shape is not None and getattr(value, "size", 1) > 64:
+        text = f"an array of shape {tuple(shape)}: {text[:-1]}, ..."
+    if changed and len(text) > limit:
+        text = text[: limit - 3] + "..."
+    return text
 
 
 def format_path(path: Sequence[PathPart]) -> str:
@@ -98,7 +141,9 @@ class TerrapathError(Exception):
         source: str | None = None,
     ) -> None:
         if not problem and expected is not None:
-            problem = f"must be {expected}" + ("" if value is NO_VALUE else f", got {value!r}")
+            problem = f"must be {expected}" + (
+                "" if value is NO_VALUE else f", got {format_value(value)}"
+            )
         self.problem = problem
         self.path: tuple[PathPart, ...] = tuple(path)
         self.value = value

@@ -37,8 +37,10 @@ import numpy as np
 
 from ..config import check_positive
 from ..errors import InvalidMap, InvalidParameter
+from ..limits import check_cells
 from .geo import WGS84, check_metric_crs, utm_crs
 from .grid import GridMap
+from .io._common import check_regular_file, fs_path
 
 __all__ = ["DEM_SUFFIXES", "DemInfo", "is_geographic_raster", "load_dem", "read_dem"]
 
@@ -128,9 +130,13 @@ def load_dem(
     Raises
     ------
     InvalidMap
-        Missing or unreadable file, an unknown suffix, no known elevation at all, bad geometry.
+        Missing or unreadable file (or anything but a regular file: a FIFO), an unknown suffix,
+        no known elevation at all, bad geometry, or a raster or array larger than the cell
+        limit (:func:`terrapath.limits.max_cells`, ``TERRAPATH_MAX_CELLS``), refused before
+        it is read.
     InvalidParameter
-        A bad ``resolution_m``, ``crs`` (not projected or not in metres) or ``origin``.
+        A bad ``resolution_m`` (also one whose resampled grid would exceed the cell limit),
+        ``crs`` (not projected or not in metres) or ``origin``; a ``path`` that is not a path.
 
     See Also
     --------
@@ -147,14 +153,11 @@ def read_dem(
     origin: Sequence[float] | None = None,
 ) -> tuple[GridMap, DemInfo]:
     """:func:`load_dem`, also returning a :class:`DemInfo` (source CRS, reprojected or not)."""
-    p = FsPath(path)
+    p = fs_path(path)  # 5, None -> InvalidParameter
     res = None if resolution_m is None else check_positive("resolution_m", resolution_m)
     dst_crs = None if crs is None else check_metric_crs(crs, "crs")
     org = None if origin is None else _check_origin(origin)
-    if not p.exists():
-        raise InvalidMap(f"{p}: file not found")
-    if p.is_dir():
-        raise InvalidMap(f"{p}: is a directory, expected an elevation file")
+    check_regular_file(p, "an elevation file")  # missing, a directory, a FIFO -> InvalidMap
     suffix = p.suffix.lower()
     if suffix in _GEOTIFF:
         return _read_geotiff(p, res, dst_crs, org)
@@ -384,6 +387,8 @@ def _warp(
         top=float(top),
         resolution=resolution,
     )
+    # the grid resolution_m asks for, within the cell limit before it is allocated
+    check_cells(int(dst_h), int(dst_w), field="resolution_m", error=InvalidParameter)
     out = np.full((int(dst_h), int(dst_w)), np.nan, dtype=np.float64)
     rio_reproject(
         source=np.ascontiguousarray(data),
@@ -430,17 +435,14 @@ def _read_array(
     dst_crs: str | None,
     origin: tuple[float, float] | None,
 ) -> tuple[GridMap, DemInfo]:
-    try:
-        obj = np.load(path, allow_pickle=False)
-    except (ValueError, OSError, EOFError) as exc:
-        raise InvalidMap(
-            f"{path}: cannot read NumPy file ({exc}); expected a 2-D height array"
-        ) from None
+    from .io.npy import NumpyArchive, _crs_text, _scalar, read_numpy
+
+    obj = read_numpy(path, "a 2-D height array")  # headers checked: no objects, size limit
     layers: dict[str, Any] = {}
     file_res: Any = None
     file_org: Any = None
     file_crs: Any = None
-    if isinstance(obj, np.lib.npyio.NpzFile):
+    if isinstance(obj, NumpyArchive):
         with obj:
             keys = set(obj.files)
             name = "elevation" if "elevation" in keys else "layer_elevation"
@@ -456,11 +458,11 @@ def _read_array(
                 if k.startswith("layer_") and k != "layer_elevation"
             }
             if "resolution" in keys:
-                file_res = obj["resolution"].item()
+                file_res = _scalar(path, obj["resolution"], "resolution", "number (metres)")
             if "origin" in keys:
                 file_org = obj["origin"].tolist()
             if "crs" in keys:
-                file_crs = str(obj["crs"].item()) or None
+                file_crs = _crs_text(path, obj["crs"])
     else:
         z = obj
         side = _read_sidecar(path)

@@ -25,7 +25,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..errors import InvalidMap, InvalidParameter, OutOfBounds
+from ..errors import InvalidMap, InvalidParameter, OutOfBounds, format_value
+from ..limits import check_cells
 from ..types import PointLike, PointsLike
 
 if TYPE_CHECKING:
@@ -38,17 +39,41 @@ __all__ = ["LAYER_KINDS", "GridMap"]
 LAYER_KINDS: Mapping[str, str] = MappingProxyType({"elevation": "float", "terrain_class": "int"})
 
 
+def _real_array(values: Any, what: str) -> np.ndarray:
+    """``values`` as an array of real numbers (no copy of an array), before any float copy.
+
+    Complex values (whose imaginary part a float conversion would drop with only a warning),
+    strings (which NumPy would parse: ``"1"`` -> 1.0), dates and records are refused.
+    """
+    try:
+        src = np.asarray(values)
+    except (TypeError, ValueError) as exc:
+        raise InvalidMap(
+            f"{what}: must be a 2-D array of numbers, got {type(values).__name__} ({exc})"
+        ) from None
+    kind = src.dtype.kind
+    if kind == "c":
+        raise InvalidMap(
+            f"{what}: must be real numbers, got a complex array (dtype {src.dtype}); pass "
+            f"{what}.real to drop the imaginary part"
+        )
+    if kind not in "biufO":
+        raise InvalidMap(f"{what}: must be an array of numbers, got dtype {src.dtype}")
+    return src
+
+
 def _check_layer(name: Any, values: Any, shape: tuple[int, int]) -> np.ndarray:
     """A validated read-only copy of one layer (the edge cases named: shape, kind, infinities)."""
     if not (isinstance(name, str) and name.isidentifier()):
         raise InvalidMap(f"layers: a layer name must be an identifier string, got {name!r}")
     kind = LAYER_KINDS.get(name, "float")
+    src = _real_array(values, f"layers[{name!r}]")
+    if src.shape != shape:  # before the float copy: a wrong-sized array is not copied
+        raise InvalidMap(f"layers[{name!r}]: must have the cost's shape {shape}, got {src.shape}")
     try:
-        arr = np.array(values, dtype=np.float64, copy=True)
+        arr = np.array(src, dtype=np.float64, copy=True)
     except (TypeError, ValueError) as exc:
         raise InvalidMap(f"layers[{name!r}]: must be an array of numbers ({exc})") from None
-    if arr.shape != shape:
-        raise InvalidMap(f"layers[{name!r}]: must have the cost's shape {shape}, got {arr.shape}")
     if np.isinf(arr).any():
         ix, iy = _first_index(np.isinf(arr))
         raise InvalidMap(
@@ -64,6 +89,35 @@ def _check_layer(name: Any, values: Any, shape: tuple[int, int]) -> np.ndarray:
         arr = arr.astype(np.int16)
     arr.flags.writeable = False
     return arr
+
+
+def _real_number(value: Any) -> float | None:
+    """``value`` as a float if it is one real number (int, float, NumPy number or 0-d array);
+    ``None`` for a bool (not a number), a string, a complex number, an array of several."""
+    if type(value) is float or type(value) is int:  # the common case, fast
+        return float(value)
+    if isinstance(value, (bool, np.bool_, str, bytes)) or np.ndim(value) != 0:
+        return None
+    if isinstance(value, np.ndarray) and value.dtype.kind not in "iuf":
+        return None
+    if isinstance(value, (complex, np.complexfloating)):
+        return None
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return None
+
+
+def _real_pair(value: Any) -> tuple[float, float] | None:
+    """Two real numbers (:func:`_real_number`) from a pair, or ``None``."""
+    try:
+        parts = list(value)
+    except TypeError:
+        return None
+    if len(parts) != 2:
+        return None
+    x, y = (_real_number(v) for v in parts)
+    return None if x is None or y is None else (x, y)
 
 
 def _first_index(mask: np.ndarray) -> tuple[int, int]:
@@ -92,8 +146,20 @@ class GridMap:
     Raises
     ------
     InvalidMap
-        If the array is not 2-D, is empty, or holds NaN, non-positive or ``-inf`` values (the
-        message names the first bad cell as ``(ix, iy)``), or if ``resolution``/``origin`` is bad.
+        If the array is not 2-D, is empty, is not real (complex, strings), has more cells than
+        :func:`terrapath.limits.max_cells` (``TERRAPATH_MAX_CELLS``), or holds NaN,
+        non-positive or ``-inf`` values (the message names the first bad cell as ``(ix, iy)``),
+        or if ``resolution`` (a number > 0; ``True`` is not one) or ``origin`` (two numbers) is
+        bad.
+
+    Notes
+    -----
+    A map is immutable: ``cost``, ``lethal`` and every layer are read-only NumPy arrays (a copy
+    of the input, taken once), so that planners may cache per-map data safely. Writing to one
+    (``grid.cost[3, 4] = 9``) raises NumPy's ``ValueError: assignment destination is
+    read-only``; make a changed map with ``grid.with_cost(new_cost)`` (same geometry and
+    layers) or ``grid.with_layers(...)``, e.g. ``c = grid.cost.copy(); c[3, 4] = 9;
+    grid = grid.with_cost(c)``.
 
     Examples
     --------
@@ -132,8 +198,11 @@ class GridMap:
         crs: str | None = None,
         layers: Mapping[str, Any] | None = None,
     ) -> None:
+        src = _real_array(cost, "cost")
+        if src.ndim == 2:  # the size limit (terrapath.limits) before the float64 copy
+            check_cells(*src.shape, field="cost")
         try:
-            arr = np.array(cost, dtype=np.float64, copy=True)
+            arr = np.array(src, dtype=np.float64, copy=True)
         except (TypeError, ValueError) as exc:
             raise InvalidMap(
                 f"cost: must be a 2-D array of numbers, got {type(cost).__name__} ({exc})"
@@ -154,20 +223,23 @@ class GridMap:
             raise InvalidMap(
                 f"cost[{iy}, {ix}] (cell ix={ix}, iy={iy}): must be finite > 0 or +inf, got {float(arr[iy, ix])!r}"
             )
-        try:
-            r = float(resolution)
-        except (TypeError, ValueError):
-            raise InvalidMap(f"resolution: must be a number > 0, got {resolution!r}") from None
-        if not (math.isfinite(r) and r > 0.0):
-            raise InvalidMap(f"resolution: must be a finite number > 0, got {resolution!r}")
-        try:
-            ox, oy = (float(v) for v in origin)
-        except (TypeError, ValueError):
+        r = _real_number(resolution)
+        if r is None:
             raise InvalidMap(
-                f"origin: must be two numbers (x0, y0) in metres, got {origin!r}"
-            ) from None
+                f"resolution: must be a number > 0 (metres per cell), got {format_value(resolution)}"
+            )
+        if not (math.isfinite(r) and r > 0.0):
+            raise InvalidMap(
+                f"resolution: must be a finite number > 0, got {format_value(resolution)}"
+            )
+        xy = None if isinstance(origin, (str, bytes)) else _real_pair(origin)
+        if xy is None:
+            raise InvalidMap(
+                f"origin: must be two numbers (x0, y0) in metres, got {format_value(origin)}"
+            )
+        ox, oy = xy
         if not (math.isfinite(ox) and math.isfinite(oy)):
-            raise InvalidMap(f"origin: must be finite, got {origin!r}")
+            raise InvalidMap(f"origin: must be finite, got {format_value(origin)}")
         self.resolution = r
         self.origin = (ox, oy)
         self.crs = crs
@@ -225,7 +297,10 @@ class GridMap:
     # ------------------------------------------------------------------ basic geometry
     @property
     def cost(self) -> np.ndarray:
-        """Read-only cost array, shape (ny, nx), cost per metre; ``+inf`` is lethal."""
+        """Read-only cost array, shape (ny, nx), cost per metre; ``+inf`` is lethal.
+
+        To change costs, copy it and build a new map: ``grid.with_cost(edited_copy)``.
+        """
         return self._cost
 
     @property

@@ -26,7 +26,7 @@ from .._core.segment import SNAP_CELLS, polyline_cost, polyline_first_blocked, s
 from ..errors import InvalidParameter
 from ..maps.grid import GridMap
 from ..types import PointLike, PointsLike
-from .path import Path
+from .path import Path, as_points
 
 if TYPE_CHECKING:
     from ..motion.speed import SpeedModel
@@ -47,19 +47,23 @@ def _as_xy(path: Path | PointsLike | PointLike, what: str = "path") -> np.ndarra
     """World points ``(N, 2)`` of a :class:`Path` or an array-like, validated."""
     if isinstance(path, Path):
         return path.xy
-    try:
-        xy = np.asarray(path, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise InvalidParameter(
-            f"{what}: must be a Path or an (N, 2) array of metres, got {type(path).__name__}"
-        ) from None
-    if xy.ndim == 1 and xy.shape[0] == 2:
-        xy = xy.reshape(1, 2)
-    if xy.ndim != 2 or xy.shape[1] != 2 or xy.shape[0] < 1:
+    xy = as_points(path, what)  # numbers only, shape (N, 2) or one (x, y)
+    if xy.shape[0] < 1:
         raise InvalidParameter(f"{what}: must have shape (N, 2) with N >= 1, got {xy.shape}")
     if not np.isfinite(xy).all():
         raise InvalidParameter(f"{what}: must be finite, got a non-finite coordinate")
     return xy
+
+
+def _check_grid(grid: object) -> None:
+    """:class:`InvalidParameter` unless ``grid`` is a :class:`GridMap` (not a bare array)."""
+    if not isinstance(grid, GridMap):
+        shape = getattr(grid, "shape", None)
+        got = type(grid).__name__ + (f" of shape {tuple(shape)}" if shape is not None else "")
+        raise InvalidParameter(
+            f"grid: must be a GridMap (the cost array with its geometry: "
+            f"tp.GridMap(cost, resolution=..., origin=...)), got {got}"
+        )
 
 
 def _distinct(xy: np.ndarray) -> np.ndarray:
@@ -105,6 +109,7 @@ def path_cost(grid: GridMap, path: Path | PointsLike) -> float:
     >>> path_cost(grid, [[0.0, 0.25], [1.0, 0.25]])
     2.0
     """
+    _check_grid(grid)
     g = _to_cells(grid, _as_xy(path))
     c = polyline_cost(grid.cost, np.ascontiguousarray(g[:, 0]), np.ascontiguousarray(g[:, 1]))
     return math.inf if math.isinf(c) else float(grid.cells_to_metres(c))
@@ -116,6 +121,7 @@ def line_of_sight(grid: GridMap, a_xy: PointLike, b_xy: PointLike) -> bool:
     Free means on the map and not blocked under the rule of docs/conventions.md, Cost (an endpoint
     exactly on the corner between two diagonally touching lethal cells does not block).
     """
+    _check_grid(grid)
     a = _as_xy(a_xy, "a_xy").reshape(-1)
     b = _as_xy(b_xy, "b_xy").reshape(-1)
     if a.shape != (2,) or b.shape != (2,):
@@ -193,6 +199,7 @@ def first_blocked(
     >>> path_cost(grid, [[0.0, 1.0], [3.0, 1.0]])
     3.0
     """
+    _check_grid(grid)
     xy = _as_xy(path)
     c = grid.cost if cost is None else _blocking_cost(grid, cost)
     if arc_length is None:
@@ -299,6 +306,7 @@ def clearance(grid: GridMap, path: Path | PointsLike) -> float:
         Metres; ``inf`` if the map has no lethal cell; 0 if a sample lies inside a lethal cell or
         off the map.
     """
+    _check_grid(grid)
     xy = _as_xy(path)
     lethal = grid.lethal
     if not lethal.any():

@@ -7,13 +7,44 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..errors import InvalidParameter
+from ..errors import InvalidParameter, format_value
 from ..types import PointsLike
 
 if TYPE_CHECKING:
     from .metrics import PathMetrics
 
 __all__ = ["Path"]
+
+
+def as_points(value: object, what: str = "xy", *, single: bool = True) -> np.ndarray:
+    """World points as a float64 ``(N, 2)`` array, or :class:`InvalidParameter` naming ``what``.
+
+    Only numbers pass: strings (which NumPy would parse, ``"1"`` -> 1.0), booleans and
+    complex values are refused, and so is any shape but ``(N, 2)`` -- or, with ``single``, one
+    ``(x, y)`` point, returned as ``(1, 2)``. Finiteness and ``N >= 1`` are left to the caller.
+    """
+    try:
+        src = np.asarray(value)
+    except (TypeError, ValueError) as exc:  # ragged nesting
+        raise InvalidParameter(
+            f"{what}: must be an (N, 2) array of (x, y) in metres, got {type(value).__name__} "
+            f"({exc})"
+        ) from None
+    if src.dtype.kind not in "iufO":
+        raise InvalidParameter(
+            f"{what}: must be numbers (x, y) in metres, got {format_value(value)} "
+            f"(dtype {src.dtype})"
+        )
+    if single and src.shape == (2,):
+        src = src.reshape(1, 2)
+    if src.ndim != 2 or src.shape[1] != 2:
+        raise InvalidParameter(f"{what}: must have shape (N, 2) with N >= 1, got {src.shape}")
+    try:
+        return np.array(src, dtype=np.float64)
+    except (TypeError, ValueError):  # an object array holding something else than numbers
+        raise InvalidParameter(
+            f"{what}: must be numbers (x, y) in metres, got {format_value(value)}"
+        ) from None
 
 
 def _wrap(a: np.ndarray) -> np.ndarray:
@@ -47,13 +78,16 @@ class Path:
     direction: np.ndarray
 
     def __post_init__(self) -> None:
-        xy = np.array(self.xy, dtype=np.float64)
-        if xy.ndim != 2 or xy.shape[1] != 2 or xy.shape[0] < 1:
+        xy = as_points(self.xy, "path.xy", single=False)
+        if xy.shape[0] < 1:
             raise InvalidParameter(f"path.xy: must have shape (N, 2) with N >= 1, got {xy.shape}")
         if not np.isfinite(xy).all():
             raise InvalidParameter("path.xy: must be finite")
-        yaw = _wrap(np.array(self.yaw, dtype=np.float64).reshape(-1))
-        direction = np.array(self.direction, dtype=np.int8).reshape(-1)
+        try:
+            yaw = _wrap(np.array(self.yaw, dtype=np.float64).reshape(-1))
+            direction = np.array(self.direction, dtype=np.int8).reshape(-1)
+        except (TypeError, ValueError) as exc:
+            raise InvalidParameter(f"path: yaw and direction must be numbers ({exc})") from None
         n = xy.shape[0]
         if yaw.shape != (n,) or direction.shape != (n,):
             raise InvalidParameter(
@@ -72,9 +106,15 @@ class Path:
         """A forward path through ``xy`` with each waypoint's yaw along its outgoing segment.
 
         The last waypoint keeps the incoming segment's heading unless ``end_yaw`` is given; a
-        one-point path takes ``start_yaw`` (or 0).
+        one-point path takes ``start_yaw`` (or 0). ``xy`` is ``(N, 2)`` (or one ``(x, y)``).
+
+        Raises
+        ------
+        InvalidParameter
+            ``xy`` is not an ``(N, 2)`` array of numbers (strings, a wrong shape) or holds a
+            non-finite value.
         """
-        p = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+        p = as_points(xy, "xy")
         n = len(p)
         yaw = np.zeros(n)
         if n >= 2:

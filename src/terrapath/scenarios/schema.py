@@ -1,7 +1,8 @@
 """The scenario file schema (docs/conventions.md, Scenario files), as pydantic v2 models.
 
 Every model forbids unknown keys, numbers are strict (``true`` or ``"5"`` is not a number) and
-must be finite. Only ``planner`` takes extra keys: they are the method's options, checked later
+must be finite; a number in exponent notation is accepted although PyYAML (YAML 1.1) reads
+``1e-1`` as a string (:func:`terrapath.config.yaml_number`). Only ``planner`` takes extra keys: they are the method's options, checked later
 by ``tp.plan`` against the method's options dataclass.
 
 :func:`validate_scenario` returns the validated :class:`ScenarioModel` or raises
@@ -19,6 +20,7 @@ from typing import TYPE_CHECKING, Annotated, Any, Literal, Union
 
 from pydantic import (
     BaseModel,
+    BeforeValidator,
     ConfigDict,
     Discriminator,
     Field,
@@ -30,6 +32,7 @@ from pydantic import (
     model_validator,
 )
 
+from ..config import yaml_number
 from ..errors import ScenarioError, TerrapathError
 
 __all__ = [
@@ -47,9 +50,11 @@ __all__ = [
     "validate_scenario",
 ]
 
-Num = Annotated[float, Strict()]
-Pos = Annotated[float, Strict(), Field(gt=0)]
-NonNeg = Annotated[float, Strict(), Field(ge=0)]
+#: YAML 1.1 reads ``1e-1`` as a string: such a string is the number (before the strict check).
+_YamlNumber = BeforeValidator(yaml_number)
+Num = Annotated[float, Strict(), _YamlNumber]
+Pos = Annotated[float, Strict(), Field(gt=0), _YamlNumber]
+NonNeg = Annotated[float, Strict(), Field(ge=0), _YamlNumber]
 Int = Annotated[int, Strict()]
 XY = Annotated[list[Num], Field(min_length=2, max_length=2)]
 
@@ -79,7 +84,7 @@ class RandomTerrainModel(_Model):
         return self
 
 
-ClassCost = Annotated[float, Strict(), Field(gt=0, allow_inf_nan=True)]
+ClassCost = Annotated[float, Strict(), Field(gt=0, allow_inf_nan=True), _YamlNumber]
 
 
 class ClassesTerrainModel(_Model):

@@ -43,6 +43,7 @@ from typing import Any, cast
 from ...errors import InvalidMap
 from ..grid import GridMap
 from . import geotiff, movingai, npy, ros
+from ._common import fs_path
 from .images import read_pgm, write_pgm
 from .movingai import MOVINGAI_PASSABLE, MovingAIScenario, movingai_to_cell, read_movingai_scen
 from .registry import (
@@ -149,9 +150,13 @@ def load_map(
     ------
     InvalidMap
         Missing, empty or malformed file, or unknown extension; the message names the file, the
-        line or key, and what was expected. NaN or negative costs are named by cell.
+        line or key, and what was expected. NaN or negative costs are named by cell. Anything
+        but a regular file (a FIFO would block the reader), a file name too long for the file
+        system, and a header or image size above the cell limit
+        (:func:`terrapath.limits.max_cells`, ``TERRAPATH_MAX_CELLS``), refused before anything
+        is read into memory.
     InvalidParameter
-        A bad keyword (e.g. ``free_cost=0``).
+        A bad keyword (e.g. ``free_cost=0``), or a ``path`` that is not a path (``5``, ``None``).
 
     Notes
     -----
@@ -161,7 +166,7 @@ def load_map(
     else "unknown" (trinary) or scaled (scale). Image row 0 is the north edge; ``origin`` is the
     south-west corner ``[x, y, yaw]`` and a non-zero yaw is rejected.
     """
-    p = FsPath(path)
+    p = fs_path(path)  # 5, None -> InvalidParameter
     fc = _cost_arg("free_cost", free_cost, allow_inf=False)
     oc = _cost_arg("occupied_cost", occupied_cost, allow_inf=True)
     uc = _cost_arg("unknown_cost", unknown_cost, allow_inf=True)
@@ -214,7 +219,7 @@ def save_map(
     """
     if not isinstance(grid, GridMap):
         raise InvalidMap(f"grid: expected a GridMap, got {type(grid).__name__}")
-    p = FsPath(path)
+    p = fs_path(path)
     # format_for(saving=True) only returns formats that can save.
     save = cast(Saver, format_for(p, saving=True).save)
     save(

@@ -19,8 +19,9 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from ...errors import InvalidMap
+from ...limits import check_cells
 from ..grid import GridMap
-from ._common import check_geometry, make_grid, read_bytes
+from ._common import check_file_head, check_geometry, make_grid
 from .registry import LoadOptions, MapFormat, SaveOptions
 
 __all__ = ["FORMAT", "Band", "read_band"]
@@ -49,8 +50,10 @@ class Band(NamedTuple):
 def read_band(path: FsPath) -> Band:
     """Band 1 of the raster at ``path`` (a cost map or an elevation model): one reader for both,
     with rasterio's "not georeferenced" warning silenced (a plain TIFF is a valid map) and its
-    errors turned into :class:`InvalidMap` naming the file."""
-    read_bytes(path)
+    errors turned into :class:`InvalidMap` naming the file. The raster's width and height are
+    checked against the cell limit (:mod:`terrapath.limits`) before its pixels are read: a
+    50000 x 50000 raster compresses into a few kilobytes."""
+    check_file_head(path, "a GeoTIFF")  # missing, empty, a FIFO, a Git LFS pointer
     rasterio = _rasterio(path)
     import warnings
 
@@ -58,6 +61,7 @@ def read_band(path: FsPath) -> Band:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", rasterio.errors.NotGeoreferencedWarning)
             with rasterio.open(path) as ds:
+                check_cells(ds.height, ds.width, field="height x width", source=str(path))
                 return Band(
                     ds.read(1, masked=True),
                     ds.transform,

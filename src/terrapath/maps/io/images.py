@@ -15,12 +15,15 @@ not map formats of their own. Row 0 of an image is its *top* (north) row.
 
 from __future__ import annotations
 
+import re
+import warnings
 from pathlib import Path as FsPath
 
 import numpy as np
 
-from ...errors import InvalidMap
-from ._common import LFS_POINTER, check_not_lfs_pointer, read_bytes
+from ...errors import InvalidMap, TerrapathError
+from ...limits import check_cells, max_cells, too_many_cells
+from ._common import check_file_head, fs_path, read_bytes
 
 __all__ = ["read_image", "read_pgm", "write_pgm"]
 
@@ -39,10 +42,10 @@ def read_pgm(path: str | FsPath) -> tuple[np.ndarray, int]:
     ------
     InvalidMap
         Missing/empty file, a Git LFS pointer in place of the image, bad magic number or header,
-        sample above ``maxval``, or fewer pixels than the header promises (the message says
-        "truncated").
+        sample above ``maxval``, fewer pixels than the header promises (the message says
+        "truncated"), or a header size above the cell limit (:mod:`terrapath.limits`).
     """
-    p = FsPath(path)
+    p = fs_path(path)
     data = read_bytes(p, "an image")  # missing, empty, a Git LFS pointer -> InvalidMap
     magic = data[:2]
     if magic not in (b"P5", b"P2"):
@@ -75,6 +78,7 @@ def read_pgm(path: str | FsPath) -> tuple[np.ndarray, int]:
         raise InvalidMap(f"{p}: PGM header: width and height must be > 0, got {width} x {height}")
     if not 1 <= maxval <= 65535:
         raise InvalidMap(f"{p}: PGM header: maxval must be in [1, 65535], got {maxval}")
+    check_cells(height, width, field="PGM header: height x width", source=str(p))
     count = width * height
     if magic == b"P5":
         pos += 1  # exactly one whitespace byte separates the header from the raster
@@ -113,24 +117,48 @@ def write_pgm(path: str | FsPath, pixels: np.ndarray, maxval: int = 255) -> None
     FsPath(path).write_bytes(header + body)
 
 
+def _bomb_error(path: FsPath, exc: Exception) -> TerrapathError:
+    """Pillow's ``DecompressionBombError`` (raised by ``Image.open`` from the header, above
+    ``2 * PIL.Image.MAX_IMAGE_PIXELS``) as the cell limit's message, or, for an image within
+    terrapath's limit, as Pillow's own limit and how to raise it."""
+    found = re.search(r"\((\d+) pixels\)", str(exc))
+    pixels = int(found.group(1)) if found else None
+    where = "image size"
+    if pixels is None or pixels > max_cells():
+        if pixels is not None:
+            return too_many_cells(pixels, field=where, source=str(path))
+        return InvalidMap(f"{where}: {exc}", source=str(path))
+    return InvalidMap(
+        f"{where}: {pixels} pixels is within terrapath's cell limit but above Pillow's "
+        "decompression-bomb limit (2 x PIL.Image.MAX_IMAGE_PIXELS); set "
+        "PIL.Image.MAX_IMAGE_PIXELS = None (or a larger number) before loading to read it",
+        source=str(path),
+    )
+
+
 def read_image(path: FsPath) -> tuple[np.ndarray, np.ndarray | None]:
     """Grey shade in [0, 1] (mean of the colour channels) and alpha in [0, 1] (or None).
 
     Row 0 is the top of the image. PGM/PNM files are parsed here; other formats (PNG...) via
-    Pillow, imported lazily.
+    Pillow, imported lazily. The image's size is checked against the cell limit
+    (:mod:`terrapath.limits`) before its pixels are decoded, and Pillow's own
+    decompression-bomb refusal becomes the same :class:`InvalidMap`.
     """
     if path.suffix.lower() in (".pgm", ".pnm"):
         pix, maxval = read_pgm(path)
         return pix.astype(np.float64) / maxval, None
-    if not path.exists():
-        raise InvalidMap(f"{path}: image file not found")
-    if path.is_file():
-        with path.open("rb") as f:
-            check_not_lfs_pointer(path, f.read(len(LFS_POINTER)), "an image")
+    check_file_head(path, "an image")  # missing, empty, a FIFO, a Git LFS pointer
     from PIL import Image, UnidentifiedImageError
 
     try:
-        with Image.open(path) as img:
+        with warnings.catch_warnings():
+            # terrapath's own cell limit applies below; Pillow's warning between its limit and
+            # twice that would be a second line on stderr
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            opened = Image.open(path)
+        with opened as img:
+            width, height = img.size  # from the header: nothing decoded yet
+            check_cells(height, width, field="image size (height x width)", source=str(path))
             img.load()
             mode = img.mode
             if mode in ("1", "P", "PA", "CMYK", "YCbCr", "LAB", "HSV", "La", "RGBa", "RGBX"):
@@ -139,6 +167,10 @@ def read_image(path: FsPath) -> tuple[np.ndarray, np.ndarray | None]:
                 )
                 mode = img.mode
             arr = np.asarray(img)
+    except InvalidMap:
+        raise
+    except Image.DecompressionBombError as exc:
+        raise _bomb_error(path, exc) from None
     except (UnidentifiedImageError, OSError, ValueError) as exc:
         raise InvalidMap(
             f"{path}: cannot read image ({exc}); expected a PGM or PNG map image"

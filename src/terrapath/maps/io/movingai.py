@@ -29,8 +29,9 @@ from typing import NamedTuple
 import numpy as np
 
 from ...errors import InvalidMap
+from ...limits import check_cells
 from ..grid import GridMap
-from ._common import check_geometry, make_grid, read_bytes
+from ._common import check_geometry, fs_path, make_grid, read_bytes
 from .registry import LoadOptions, MapFormat, SaveOptions
 
 __all__ = [
@@ -113,6 +114,7 @@ def _load_movingai(
         raise InvalidMap(f"{path}: line 1: expected map type 'octile', got {parts[1]!r}")
     height = _movingai_header(path, lines, 1, "height")
     width = _movingai_header(path, lines, 2, "width")
+    check_cells(height, width, field="height x width", source=str(path))
     if len(lines) < 4 or lines[3].strip().lower() != "map":
         got = lines[3] if len(lines) > 3 else "end of file"
         raise InvalidMap(f"{path}: line 4: expected 'map', got {got!r}")
@@ -166,7 +168,7 @@ def read_movingai_scen(path: str | FsPath) -> list[MovingAIScenario]:
         Missing/empty file, or a line that does not have 9 fields of the right types (the message
         names the file and line).
     """
-    p = FsPath(path)
+    p = fs_path(path)
     text = read_bytes(p).decode("utf-8", errors="replace")
     out: list[MovingAIScenario] = []
     for lineno, raw in enumerate(text.split("\n"), start=1):
