@@ -190,9 +190,14 @@ def test_plot_with_expanded_cells(capsys, tmp_path):
     code, _, err = run(capsys, "plan", "maze-yard", "--plot", str(png), "--show-expanded")
     assert code == 0, err
     assert png.exists()
-    code, _, err = run(capsys, "plan", "maze-yard", "--method", "theta-star", "--show-expanded")
+    code, _, err = run(
+        capsys, "plan", "maze-yard", "--method", "theta-star", "--show-expanded", "--plot", str(png)
+    )
     assert code == 2
     assert_one_line_error(err, "record_expanded")
+    code, _, err = run(capsys, "plan", "maze-yard", "--show-expanded")  # nothing to mark
+    assert code == 2
+    assert_one_line_error(err, "--show-expanded", "--plot")
 
 
 def test_drive_writes_log_and_plot(capsys, tmp_path):

@@ -61,7 +61,7 @@ def _build_parser() -> _Parser:
     p.add_argument("--version", action="store_true", help="print the version and exit")
     sub = p.add_subparsers(dest="command", parser_class=_Parser)
 
-    def target_args(sp: argparse.ArgumentParser) -> None:
+    def target_args(sp: argparse.ArgumentParser, crop: bool = True) -> None:
         sp.add_argument(
             "scenario",
             metavar="SCENARIO",
@@ -74,14 +74,15 @@ def _build_parser() -> _Parser:
         sp.add_argument(
             "--heading", type=float, metavar="DEG", help="start heading, degrees CCW from east"
         )
-        sp.add_argument(
-            "--crop",
-            action="store_true",
-            help="with --plot: show only the mapped area (the cells that are not unknown, or "
-            "not lethal, with a margin) and the start, goal and paths",
-        )
+        if crop:  # the drive's plot and animation show the whole map
+            sp.add_argument(
+                "--crop",
+                action="store_true",
+                help="with --plot: show only the mapped area (the cells that are not unknown, or "
+                "not lethal, with a margin) and the start, goal and paths",
+            )
 
-    def vehicle_args(sp: argparse.ArgumentParser, inflate: bool = True) -> None:
+    def vehicle_args(sp: argparse.ArgumentParser, inflate_note: str = "") -> None:
         from terrapath.motion.presets import VEHICLE_PRESETS
 
         sp.add_argument(
@@ -97,14 +98,14 @@ def _build_parser() -> _Parser:
             help="goal heading, degrees CCW from east, for the car-like methods (default: the "
             "scenario's, else any)",
         )
-        if inflate:
-            sp.add_argument(
-                "--inflate",
-                type=float,
-                metavar="M",
-                help="inflate the map by this radius in metres for every method, instead of the "
-                "vehicle's half width (point methods) or none (hybrid-astar, which checks the body)",
-            )
+        sp.add_argument(
+            "--inflate",
+            type=float,
+            metavar="M",
+            help="inflate the map by this radius in metres for every method, instead of the "
+            "vehicle's half width (point methods) or none (hybrid-astar, which checks the body)"
+            + inflate_note,
+        )
         sp.add_argument(
             "--unknown-cost",
             type=float,
@@ -188,7 +189,7 @@ def _build_parser() -> _Parser:
 
     sc = sub.add_parser("compare", help="plan with several methods; table and overlay plot")
     target_args(sc)
-    vehicle_args(sc, inflate=False)
+    vehicle_args(sc, " (the same map for every method compared)")
     sc.add_argument(
         "--methods",
         default="all",
@@ -212,8 +213,11 @@ def _build_parser() -> _Parser:
     sv = sub.add_parser(
         "drive", help="drive a scenario, discovering obstacles and re-planning on-line"
     )
-    target_args(sv)  # a map file drives with --start/--goal (nothing hidden on it)
-    vehicle_args(sv, inflate=False)
+    target_args(sv, crop=False)  # a map file drives with --start/--goal (nothing hidden on it)
+    vehicle_args(
+        sv,
+        "; the drive's tracking margin (drive.replan.safety_margin_m) is added as without it",
+    )
     sv.add_argument(
         "--method",
         help=f"planning method of the drive, one of {', '.join(available_methods())} "
@@ -252,6 +256,18 @@ def _build_parser() -> _Parser:
     )
     so.add_argument("--markdown", action="store_true", help="print a Markdown table")
 
+    se = sub.add_parser("serve", help="live web view and HTTP planning API (terrapath[web])")
+    se.add_argument(
+        "scenario",
+        nargs="?",
+        metavar="SCENARIO|MAP",
+        help="opened first; with the built-ins, the only file the server reads (default: "
+        "seed-field)",
+    )
+    se.add_argument("--host", default="127.0.0.1", help="address (default 127.0.0.1: this host)")
+    se.add_argument("--port", type=int, default=8765, help="TCP port (default 8765)")
+    se.add_argument("--open", action="store_true", help="open the page in a browser")
+
     from terrapath.experiments.cli import add_sweep_parsers
 
     add_sweep_parsers(sub, _Parser)
@@ -269,6 +285,9 @@ def _target(args: argparse.Namespace) -> Any:
     if tp.scenarios.is_scenario(name) and not dem:
         scn = tp.load_scenario(name)
         start, goal = _lonlat_points(args, scn.grid)
+        for what, pt in (("start", start), ("goal", goal)):
+            if pt is not None:  # on the map (show plots it; plan checks lethal cells)
+                scn.grid.world_to_cell(pt[0], pt[1], what=what)
     else:
         if dem:
             _check_dem_name(name)
@@ -289,6 +308,9 @@ def _target(args: argparse.Namespace) -> Any:
             raise tp.InvalidParameter(f"--heading: must be finite degrees, got {args.heading}")
         changes["heading"] = math.remainder(math.radians(args.heading), 2 * math.pi)
     changes.update(_vehicle_changes(args))
+    vehicle = changes.pop("vehicle", None)
+    if vehicle is not None:  # a map with elevation: its terrain cost is the new vehicle's
+        scn = scn.with_vehicle(vehicle)
     return dataclasses.replace(scn, **changes) if changes else scn
 
 
@@ -413,6 +435,34 @@ def _check_method_options(method: str, options: dict[str, Any]) -> None:
             )
 
 
+def _needs_plot(args: argparse.Namespace, *flags: str) -> None:
+    """Flags that change the plot only (``--crop``, ``--show-expanded``) need ``--plot``."""
+    if getattr(args, "plot", None):
+        return
+    for f in flags:
+        if getattr(args, f, False):
+            raise _UsageError(
+                f"--{f.replace('_', '-')}: changes the plot only; give --plot FILE.png too"
+            )
+
+
+def _check_records_expanded(method: str) -> None:
+    """``--show-expanded`` needs a method with the ``record_expanded`` option."""
+    import terrapath as tp
+    from terrapath.search.registry import available_methods, get_method
+
+    def records(m: str) -> bool:
+        fields = dataclasses.fields(get_method(m, "--method").options_class())
+        return any(f.name == "record_expanded" for f in fields)
+
+    if not records(method):
+        able = [m for m in available_methods() if records(m)]
+        raise tp.InvalidParameter(
+            f"--show-expanded: method {method!r} does not record its expanded cells (it has no "
+            f"record_expanded option); methods that do: {', '.join(able)}"
+        )
+
+
 def _lonlat_points(args: argparse.Namespace, grid: Any) -> tuple[Any, Any]:
     """--start/--goal, converted from longitude/latitude with ``grid.from_lonlat`` (--lonlat)."""
     import terrapath as tp
@@ -442,14 +492,10 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
     if getattr(args, "scen", None) is not None:
         return _cmd_plan_scen(args)
-    t_map = time.perf_counter()
-    scn = _target(args)
-    map_s = time.perf_counter() - t_map
-    _check_images(args, "plot", "speed_profile")
-    options = dict(_parse_option(o) for o in args.option)
-    _check_method_options(args.method or scn.planner.method, options)
-    if args.show_expanded:
-        options["record_expanded"] = True
+    if getattr(args, "index", None) is not None:
+        raise _UsageError("--index: picks queries of a --scen FILE.scen; give --scen too")
+    _needs_plot(args, "show_expanded", "crop")
+    # every output checked before anything is loaded or planned
     if args.out:
         from terrapath.path.export import PATH_FORMATS
 
@@ -457,6 +503,15 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             raise tp.InvalidParameter(
                 f"--out: unsupported path format {FsPath(args.out).suffix!r}; expected one of {', '.join(PATH_FORMATS)}"
             )
+    _check_outputs(args, "plot", "speed_profile", "out")
+    options = dict(_parse_option(o) for o in args.option)
+    t_map = time.perf_counter()
+    scn = _target(args)
+    map_s = time.perf_counter() - t_map
+    _check_method_options(args.method or scn.planner.method, options)
+    if args.show_expanded:
+        _check_records_expanded(args.method or scn.planner.method)
+        options["record_expanded"] = True
     name = args.method or scn.planner.method
     kernel_opts = dict(scn.planner.options) if name == scn.planner.method else {}
     kernel_opts.update(options)
@@ -527,16 +582,40 @@ def _cmd_plan_scen(args: argparse.Namespace) -> int:
     from terrapath.maps.io import movingai_to_cell, read_movingai_scen
     from terrapath.search.planner import plan
 
-    for flag in ("start", "goal", "lonlat", "dem", "plot", "speed_profile", "out"):
-        if getattr(args, flag, None):
+    ignored = (  # the queries' own endpoints, on the map as it is, with a point body
+        "start",
+        "goal",
+        "heading",
+        "goal_heading",
+        "lonlat",
+        "dem",
+        "plot",
+        "speed_profile",
+        "out",
+        "show_expanded",
+        "crop",
+        "vehicle",
+        "inflate",
+        "unknown_cost",
+    )
+    for flag in ignored:
+        value = getattr(args, flag, None)
+        if value is not None and value is not False:
             raise _UsageError(
                 f"--scen: plans the file's own queries; --{flag.replace('_', '-')} "
                 "cannot be combined with it"
             )
+    if getattr(args, "objective", "cost") != "cost":
+        raise _UsageError(
+            "--scen: the published optima are lengths; --objective time cannot be combined with it"
+        )
     if FsPath(args.scenario).suffix.lower() != ".map":
         raise _UsageError(
             f"--scen: SCENARIO must be the Moving AI .map of the queries, got {args.scenario!r}"
         )
+    method = args.method or "astar"
+    options = dict(_parse_option(o) for o in args.option)
+    _check_method_options(method, options)
     t_map = time.perf_counter()
     grid = tp.load_map(args.scenario)
     queries = read_movingai_scen(args.scen)
@@ -544,8 +623,6 @@ def _cmd_plan_scen(args: argparse.Namespace) -> int:
     if not queries:
         raise tp.InvalidMap(f"--scen: {args.scen}: holds no queries")
     picked, batch = _scen_indices(args.index, len(queries))
-    method = args.method or "astar"
-    options = dict(_parse_option(o) for o in args.option)
     kernels_s = _load_kernels(method, options, terrain=False, uniform=grid.is_uniform)
     rows = []
     bar = None
@@ -668,15 +745,53 @@ def _slow_notice(text: str, after_s: float = 1.0) -> Any:
         timer.cancel()
 
 
-def _check_images(args: argparse.Namespace, *flags: str) -> None:
-    """Refuse an image path that cannot be written (bad extension, a file as folder) up front."""
-    names = [(f"--{f.replace('_', '-')}", getattr(args, f, None)) for f in flags]
-    if any(v for _, v in names):
-        from terrapath.viz.plot import check_image_path
+_IMAGE_FLAGS = ("plot", "speed_profile")
 
-        for flag, value in names:
-            if value:
-                check_image_path(value, flag)
+
+def _check_outputs(args: argparse.Namespace, *flags: str) -> None:
+    """Refuse an output path that cannot be written, before any work is done.
+
+    Images (``--plot``, ``--speed-profile``) need an extension matplotlib writes; every output
+    needs a folder that is one (or can be made) and may be written, and must not be a folder.
+    """
+    for f in flags:
+        value = getattr(args, f, None)
+        if not value:
+            continue
+        flag = f"--{f.replace('_', '-')}"
+        if f in _IMAGE_FLAGS:
+            from terrapath.viz.plot import check_image_path
+
+            check_image_path(value, flag)
+        _check_writable(value, flag)
+
+
+def _check_writable(value: str, flag: str, *, folder: bool = False) -> None:
+    """``value`` names a file (a folder when ``folder``) this process can create or replace."""
+    import os
+
+    import terrapath as tp
+
+    out = FsPath(value)
+    if out.exists() and out.is_dir() != folder:
+        want = "a folder" if folder else "a file name"
+        got = "a folder" if out.is_dir() else "a file"
+        raise tp.InvalidParameter(f"{flag}: {value!r} is {got}; expected {want}")
+    if folder and out.is_dir():
+        if not os.access(out, os.W_OK | os.X_OK):
+            raise tp.InvalidParameter(f"{flag}: {value!r}: cannot write into this folder")
+        return
+    for parent in out.parents:  # the nearest existing folder must be one, and writable
+        if parent.exists():
+            if not parent.is_dir():
+                raise tp.InvalidParameter(
+                    f"{flag}: {value!r}: {str(parent)!r} is a file, not a folder"
+                )
+            if not os.access(parent, os.W_OK | os.X_OK):
+                raise tp.InvalidParameter(
+                    f"{flag}: {value!r}: cannot write into the folder {str(parent)!r}"
+                )
+            return
 
 
 def _write_speed_profile(scn: Any, res: Any, filename: str) -> None:
@@ -699,7 +814,7 @@ def _cmd_show(args: argparse.Namespace) -> int:
     import terrapath as tp
     from terrapath import viz
 
-    _check_images(args, "plot")
+    _check_outputs(args, "plot")
     if args.start is None and args.goal is None and not tp.scenarios.is_scenario(args.scenario):
         # A map file without endpoints: just the map.
         name = args.scenario
@@ -717,22 +832,33 @@ def _cmd_show(args: argparse.Namespace) -> int:
 def _cmd_compare(args: argparse.Namespace) -> int:
     from terrapath.compare import compare_methods, format_table, parse_methods, table_caption
 
-    scn = _target(args)
     if args.runs < 1:
         raise _UsageError(f"--runs: must be >= 1, got {args.runs}")
-    _check_images(args, "plot")
+    methods = parse_methods(args.methods)
+    twice = sorted({m for m in methods if methods.count(m) > 1})
+    if twice:
+        raise _UsageError(f"--methods: {', '.join(map(repr, twice))} listed more than once")
+    _needs_plot(args, "crop")
+    _check_outputs(args, "plot")
+    scn = _target(args)
     objective = getattr(args, "objective", "cost")
     with _Busy(f"comparing on {scn.name}") as busy:
         rows = compare_methods(
             scn,
-            parse_methods(args.methods),
+            methods,
             runs=args.runs,
             objective=objective,
+            inflate_m=args.inflate,
             progress=lambda label, i, n: busy.describe(f"comparing: {label} ({i + 1}/{n})"),
         )
     print(format_table(rows, args.table))
     if args.table == "md":  # the CSV names the objective in a column
-        print(f"\n{table_caption(scn, rows)}")
+        inflated = (
+            f"; every method on the map inflated by {args.inflate:g} m (--inflate)"
+            if args.inflate is not None
+            else ""
+        )
+        print(f"\n{table_caption(scn, rows)}{inflated}")
     if args.plot:
         from terrapath import viz
 
@@ -750,10 +876,12 @@ def _cmd_drive(args: argparse.Namespace) -> int:
     import terrapath as tp
     from terrapath.drive import drive
 
-    _check_images(args, "plot")
     if args.animate and FsPath(args.animate).suffix.lower() not in (".gif", ".mp4"):
         raise tp.InvalidParameter(f"--animate: expected a .gif or .mp4 file, got {args.animate!r}")
+    _check_outputs(args, "plot", "log", "animate")
     scn = _target(args)  # a scenario, or a map file with --start/--goal (and --vehicle...)
+    # --inflate: the planning map's radius without the tracking margin (plan's meaning)
+    replan = {"inflate_m": args.inflate} if args.inflate is not None else None
     bar = _ProgressBar(f"driving {scn.name}") if sys.stderr.isatty() else None
     try:
         with _compile_notice():
@@ -762,6 +890,7 @@ def _cmd_drive(args: argparse.Namespace) -> int:
                 args.replanner,
                 args.seed,
                 method=args.method,
+                replan=replan,
                 progress=bar.update if bar else None,
             )
     finally:
@@ -934,6 +1063,7 @@ def _compile_notice() -> contextlib.AbstractContextManager[None]:
 def _cmd_demo(args: argparse.Namespace) -> int:
     from terrapath.demo import run_demo
 
+    _check_writable(args.out, "--out", folder=True)
     with _compile_notice():
         report = run_demo(args.out)
     print(report.table)
@@ -967,6 +1097,17 @@ def _cmd_options(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_serve(args: argparse.Namespace) -> int:
+    from terrapath import web
+
+    try:
+        web.require_extra()
+    except ImportError as exc:
+        raise _UsageError(str(exc)) from None
+    web.serve(args.scenario, host=args.host, port=args.port, open_browser=args.open)
+    return EXIT_OK
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit code (also used as the console-script entry point)."""
     parser = _build_parser()
@@ -991,10 +1132,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             "sweep": cmd_sweep,
             "tune": cmd_tune,
             "options": _cmd_options,
+            "serve": _cmd_serve,
         }[args.command]
         return handler(args)
     except _UsageError as exc:
-        print(f"terrapath: error: {exc}", file=sys.stderr)
+        print(f"terrapath: error: {_one_line(str(exc))}", file=sys.stderr)
         return EXIT_INVALID
     except KeyboardInterrupt:
         print("terrapath: interrupted", file=sys.stderr)
@@ -1008,8 +1150,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             msg = f"{exc.filename or ''}: {exc.strerror or exc}".lstrip(": ")
         else:
             raise
-        print(f"terrapath: error: {msg}", file=sys.stderr)
+        print(f"terrapath: error: {_one_line(msg)}", file=sys.stderr)
         return EXIT_INVALID
+
+
+def _one_line(msg: str) -> str:
+    """An error message as the one line the CLI promises (a multi-line one joined by '; ')."""
+    return "; ".join(ln.strip() for ln in msg.splitlines() if ln.strip()) or "(no message)"
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -102,6 +102,7 @@ def compare_methods(
     runs: int = 5,
     objective: str = "cost",
     progress: Callable[[str, int, int], None] | None = None,
+    inflate_m: float | None = None,
 ) -> list[ComparisonRow]:
     """Plan ``scenario`` with each method and measure it.
 
@@ -117,6 +118,9 @@ def compare_methods(
     progress : callable or None
         Called as ``progress(label, i, n)`` before the ``i``-th of ``n`` methods (from 0) is
         planned (the CLI's progress line).
+    inflate_m : float or None
+        ``plan_scenario``'s: every method plans on the map inflated by this radius (metres)
+        instead of its default inflation (``terrapath compare --inflate``).
 
     Returns
     -------
@@ -136,10 +140,14 @@ def compare_methods(
         label, method, opts = (spec, spec, {}) if isinstance(spec, str) else spec
         if progress is not None:
             progress(label, i, len(specs))
-        res = plan_scenario(scenario, method=method, objective=objective, **opts)
+        res = plan_scenario(
+            scenario, method=method, objective=objective, inflate_m=inflate_m, **opts
+        )
         times = []
         for _ in range(runs):
-            res = plan_scenario(scenario, method=method, objective=objective, **opts)
+            res = plan_scenario(
+                scenario, method=method, objective=objective, inflate_m=inflate_m, **opts
+            )
             times.append(res.elapsed_s)
         if res.path is not None:
             m = PathMetrics.of(res.path, scenario.grid)

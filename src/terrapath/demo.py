@@ -16,6 +16,7 @@ from pathlib import Path as FsPath
 from typing import TYPE_CHECKING, Any
 
 from .compare import ComparisonRow, compare_methods, format_table
+from .errors import InvalidParameter
 from .scenarios import load_scenario
 from .search.registry import available_methods
 
@@ -75,6 +76,11 @@ def run_demo(
     from .viz.animate import animate_drive, plot_drive
 
     out = FsPath(out_dir)
+    bad = next((p for p in (out, *out.parents) if p.exists() and not p.is_dir()), None)
+    if bad is not None:  # before the warm-up and the plans, not at the first write
+        raise InvalidParameter(
+            f"out_dir: {str(out)!r}: {str(bad)!r} is a file; expected a folder (or none)"
+        )
     out.mkdir(parents=True, exist_ok=True)
     scn = load_scenario("seed-field")
     hidden = load_scenario("seed-field-hidden")

@@ -13,6 +13,7 @@ that the main CLI prints as one line with exit code 2.
 from __future__ import annotations
 
 import argparse
+import math
 from typing import Any
 
 from ..errors import InvalidParameter
@@ -95,6 +96,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
     if args.workers is not None and args.workers < 1:
         raise InvalidParameter(f"--workers: must be >= 1, got {args.workers}")
+    timeout = getattr(args, "connect_timeout", 3.0)
+    if not (math.isfinite(timeout) and timeout > 0):
+        raise InvalidParameter(
+            f"--connect-timeout: must be a finite number of seconds > 0, got {timeout:g}"
+        )
     spec = load_spec(args.spec, reduced=bool(args.quick))
     out = args.out or f"sweep-{spec.name}{'-quick' if args.quick else ''}"
     res = run_sweep(

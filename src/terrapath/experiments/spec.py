@@ -522,7 +522,11 @@ def split_params(values: Mapping[str, Any], methods: Sequence[str]) -> dict[str,
         kind = param_kind(name, methods)
         if kind == "alias":
             field, conv = PLANNER_ALIASES[name]
-            out["planner"][field] = conv(value)
+            try:
+                out["planner"][field] = conv(value)
+            except (TypeError, ValueError, ZeroDivisionError, OverflowError):
+                want = "a number > 0" if name == "steering_weight" else "a number"
+                raise InvalidParameter(f"{name}: must be {want}, got {value!r}") from None
         elif kind == "drive":
             parts = name.split(".")
             if len(parts) == 1:
@@ -646,8 +650,11 @@ def scenario_sources(
     try:
         data = yaml.safe_load(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        mark = getattr(exc, "problem_mark", None)
+        at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]  # one line
         raise ScenarioError(
-            f"{source}: {where}: cannot read scenario {str(path)!r} ({exc})"
+            f"{source}: {where}: cannot read scenario {str(path)!r}{at} ({problem})"
         ) from None
     from ..scenarios.schema import validate_scenario
 

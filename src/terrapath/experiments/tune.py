@@ -228,11 +228,11 @@ def tune(
                 parts = split_params(vals, [method])
                 own_opts = dict(scn.planner.options) if scn.planner.method == method else {}
                 variant = dataclasses.replace(
-                    scn,
-                    planner=PlannerConfig(method, {**own_opts, **parts["planner"]}),
-                    vehicle=dataclasses.replace(scn.vehicle, **parts["vehicle"])
+                    # with_vehicle: on elevation the terrain cost follows the vehicle's limits
+                    scn.with_vehicle(dataclasses.replace(scn.vehicle, **parts["vehicle"]))
                     if parts["vehicle"]
-                    else scn.vehicle,
+                    else scn,
+                    planner=PlannerConfig(method, {**own_opts, **parts["planner"]}),
                 )
             kwargs = drive_kwargs(vals, method, drive_options)
             for seed in seeds:

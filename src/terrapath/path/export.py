@@ -9,11 +9,13 @@
 * ``.json``: ``{"xy": [[x, y], ...], "yaw": [...], "direction": [...], ...summary}``.
 
 Files are written atomically (a temporary file renamed into place), so an interrupted write
-never leaves half a file.
+never leaves half a file, with the mode a plain ``open()`` gives (0666 less the umask: 0644
+under the usual umask 022); an error names the user's path, not the temporary file.
 """
 
 from __future__ import annotations
 
+import errno
 import io
 import json
 import math
@@ -48,20 +50,54 @@ def _summary(result: Any) -> dict[str, Any]:
 
 
 def _atomic_write(target: FsPath, text: str) -> None:
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", dir=target.parent)
+    """Write ``text`` to ``target`` through a temporary file in its folder, mode as ``open()``.
+
+    An error names ``target`` (the user's path), never the temporary file: an ``OSError`` of
+    the same class, errno and message with ``filename=target``.
+    """
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", dir=target.parent)
+    except OSError as exc:
+        raise _naming(exc, target) from None
     try:
         # mkstemp makes the file 0600: give it the mode a plain open would (0666 less the umask)
-        umask = os.umask(0o022)
-        os.umask(umask)
-        os.fchmod(fd, 0o666 & ~umask)
+        os.fchmod(fd, 0o666 & ~_umask())
         with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
             fh.write(text)
         os.replace(tmp, target)
-    except BaseException:
+    except BaseException as exc:
         if os.path.exists(tmp):
             os.unlink(tmp)
+        if isinstance(exc, OSError):
+            raise _naming(exc, target) from None
         raise
+
+
+def _naming(exc: OSError, target: FsPath) -> OSError:
+    """``exc`` as an error of the same class and errno that names ``target``."""
+    if isinstance(exc, (FileExistsError, NotADirectoryError)):  # mkdir: a part is a file
+        part = next((p for p in target.parents if p.exists() and not p.is_dir()), None)
+        if part is not None:
+            return NotADirectoryError(
+                errno.ENOTDIR, f"{str(part)!r} is a file, not a folder", str(target)
+            )
+    return type(exc)(exc.errno, exc.strerror or str(exc), str(target))
+
+
+def _umask() -> int:
+    """The process's umask, read without changing it where the system allows (Linux), since
+    ``os.umask`` sets it process-wide and another thread may create a file meanwhile."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    umask = os.umask(0o022)
+    os.umask(umask)
+    return umask
 
 
 def save_path(

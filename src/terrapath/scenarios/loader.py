@@ -22,7 +22,15 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..config import Name, as_path, check_finite
-from ..errors import GoalBlocked, InvalidParameter, ScenarioError, StartBlocked, TerrapathError
+from ..errors import (
+    GoalBlocked,
+    InvalidParameter,
+    ScenarioError,
+    StartBlocked,
+    TerrapathError,
+    format_value,
+)
+from ..limits import check_cells
 from ..maps.endpoints import blocked_message
 from ..maps.grid import GridMap
 from ..maps.obstacles import (
@@ -40,6 +48,7 @@ from ..motion.vehicle import Vehicle
 from ..types import PointLike
 
 if TYPE_CHECKING:
+    from ..maps.traversability import TerrainModel
     from ..motion.speed import SpeedModel
     from .schema import MapModel, ScenarioModel
 
@@ -118,6 +127,9 @@ class Scenario:
         The scenario's terrain and slope speed limits: the ``drive.speed`` section as a
         :class:`~terrapath.motion.speed.SpeedModel` (``SpeedModel()`` without one), so that
         planning for time, every plan's ``drive_time_s`` and the drive read one model.
+    terrain_model : TerrainModel or None
+        The ``elevation.model`` that derived the terrain cost from the elevation (``None``
+        without an ``elevation`` section), so that :meth:`with_vehicle` can derive it again.
     """
 
     name: str
@@ -136,6 +148,52 @@ class Scenario:
     hidden_obstacles: tuple[Obstacle, ...] = ()
     moving_obstacles: tuple[Mapping[str, Any], ...] = ()
     drive: Mapping[str, Any] | None = None
+    terrain_model: TerrainModel | None = None
+
+    def with_vehicle(self, vehicle: Vehicle) -> Scenario:
+        """This scenario with another vehicle, its terrain cost derived for that vehicle.
+
+        On a scenario with an ``elevation`` section the cost per metre comes from
+        ``tp.terrain_grid``, whose slope limits and window are the vehicle's: it is derived
+        again from the elevation (and ground classes) with :attr:`terrain_model` and
+        ``vehicle``, and the known obstacles are applied as on loading. Without elevation only
+        :attr:`vehicle` changes. The start and goal are not checked again: a plan reports a
+        start or goal the new vehicle cannot stand on (``StartBlocked``, ``GoalBlocked``).
+
+        Raises
+        ------
+        InvalidParameter
+            If ``vehicle`` is not a :class:`~terrapath.Vehicle`.
+
+        Examples
+        --------
+        >>> import terrapath as tp
+        >>> scn = tp.load_scenario("hill-field")
+        >>> stiff = scn.with_vehicle(tp.Vehicle(max_pitch_deg=5.0, max_roll_deg=5.0))
+        >>> int(stiff.grid.lethal.sum()) > int(scn.grid.lethal.sum())
+        True
+        """
+        import dataclasses
+
+        if not isinstance(vehicle, Vehicle):
+            raise InvalidParameter(f"vehicle: must be a Vehicle, got {type(vehicle).__name__}")
+        if self.terrain_model is None or "elevation" not in self.grid.layers:
+            return dataclasses.replace(self, vehicle=vehicle)
+        from ..maps.traversability import terrain_grid
+
+        # the cost before terrain_grid is uniform 1 (an elevation section excludes map.terrain)
+        base = terrain_grid(
+            self.grid.with_cost(np.ones(self.grid.shape)), self.terrain_model, vehicle
+        )
+        lethal, extra = obstacle_layers(base, self.obstacles, self.field)
+        cost = base.cost + extra
+        cost[lethal] = np.inf
+        terrain_ro = np.array(base.cost)
+        terrain_ro.flags.writeable = False
+        extra.flags.writeable = False
+        return dataclasses.replace(
+            self, vehicle=vehicle, grid=base.with_cost(cost), terrain=terrain_ro, field_cost=extra
+        )
 
     @cached_property
     def speed_model(self) -> SpeedModel:
@@ -168,7 +226,7 @@ def is_scenario(name_or_path: str | os.PathLike[str]) -> bool:
         return True
     path = FsPath(os.fspath(name_or_path))
     is_yaml = path.suffix.lower() in (".yaml", ".yml")
-    if not path.is_file():
+    if _not_a_file(path) is not None:  # missing, a FIFO, a name too long: load_scenario says
         return is_yaml or path.suffix == ""
     if not is_yaml:
         return False
@@ -181,6 +239,27 @@ def is_scenario(name_or_path: str | os.PathLike[str]) -> bool:
     except (OSError, UnicodeDecodeError, yaml.YAMLError):
         return True  # load_scenario reports the problem
     return not (isinstance(data, Mapping) and "image" in data)
+
+
+def _not_a_file(path: FsPath) -> str | None:
+    """Why ``path`` cannot be read as a file (``"missing"`` when it does not exist), or None.
+
+    ``os.stat`` rather than ``Path.is_file``, which raises for a name too long for the file
+    system; a FIFO or a device is refused, as opening it would block or never end.
+    """
+    import stat
+
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        return "missing"
+    except (OSError, ValueError) as exc:  # ENAMETOOLONG, ENOTDIR, EACCES, an embedded NUL
+        return f"cannot be read ({getattr(exc, 'strerror', None) or exc})"
+    if stat.S_ISREG(st.st_mode):
+        return None
+    if stat.S_ISDIR(st.st_mode):
+        return "is a directory"
+    return "is a FIFO (named pipe)" if stat.S_ISFIFO(st.st_mode) else "is not a regular file"
 
 
 def from_map(
@@ -209,7 +288,9 @@ def from_map(
         try:
             x, y = (float(v) for v in xy)
         except (TypeError, ValueError):
-            raise InvalidParameter(f"{what}: must be a pair (x, y) in metres, got {xy!r}") from None
+            raise InvalidParameter(
+                f"{what}: must be a pair (x, y) in metres, got {format_value(xy)}"
+            ) from None
         ix, iy = grid.world_to_cell(x, y, what=what)
         if grid.lethal[iy, ix]:
             raise err(blocked_message(grid, (x, y), what, cell=(ix, iy)))
@@ -267,11 +348,16 @@ def load_scenario(name_or_path: str | os.PathLike[str]) -> Scenario:
             raise ScenarioError(
                 f"scenario: must be a built-in name or a path, got {type(name_or_path).__name__}"
             ) from None
-        if not path.is_file():
+        why = _not_a_file(path)
+        if why == "missing":
             raise ScenarioError(
                 f"scenario: {str(name_or_path)!r} is neither a built-in scenario "
                 f"({', '.join(BUILTIN_SCENARIOS)}) nor an existing file"
             )
+        if why is not None:
+            from ..maps.io._common import shown
+
+            raise ScenarioError(f"{shown(path)}: {why}, expected a scenario YAML file")
         try:
             text = path.read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError) as exc:
@@ -338,10 +424,25 @@ def _cells(resolution_m: float, metres: float, what: str, source: str) -> int:
     return k
 
 
-def _load_class_array(path: FsPath, source: str) -> np.ndarray:
+def _load_npy(path: FsPath, what: str, source: str) -> np.ndarray:
+    """A ``.npy`` array of a scenario's file, its header checked first (no objects, the cell
+    limit: :func:`terrapath.maps.io.npy.read_numpy`)."""
+    from ..maps.io.npy import NumpyArchive, read_numpy
+
     try:
-        if path.suffix == ".npy":
-            return np.load(path, allow_pickle=False)
+        arr = read_numpy(path, "a .npy array")
+    except TerrapathError as exc:
+        raise ScenarioError(f"{source}: {what}: {exc}") from None
+    if isinstance(arr, NumpyArchive):
+        arr.close()
+        raise ScenarioError(f"{source}: {what}: {path} is an .npz archive, expected a .npy array")
+    return arr
+
+
+def _load_class_array(path: FsPath, source: str) -> np.ndarray:
+    if path.suffix == ".npy":
+        return _load_npy(path, "map.terrain.classes.file", source)
+    try:
         rows = [
             ln.replace(",", " ").split() for ln in path.read_text(encoding="utf-8").splitlines()
         ]
@@ -399,6 +500,13 @@ def _terrain(
             raise ScenarioError(f"{source}: map.terrain.classes: {exc}") from None
     else:
         assert m.size_m is not None  # checked by the schema
+        # 100 km at 0.5 m, or 100 m at 1e-9 m: refused before the terrain is allocated (and
+        # before the whole-number check, which 100 / 1e-9 fails by rounding)
+        unit = GridMap(np.ones((1, 1)), resolution=res)
+        approx = [max(1, round(unit.metres_to_cells(v))) for v in (m.size_m[1], m.size_m[0])]
+        check_cells(
+            *approx, field="map.size_m / map.resolution_m", source=source, error=ScenarioError
+        )
         shape = (
             _cells(res, m.size_m[1], "map.size_m[1]", source),
             _cells(res, m.size_m[0], "map.size_m[0]", source),
@@ -522,12 +630,7 @@ def _relief(spec: ScenarioModel, base: GridMap, base_dir: FsPath | None, source:
     z = np.full(base.shape, float(e.base_m))
     if e.file is not None:
         path = _resolve(base_dir, e.file, "elevation.file", source)
-        try:
-            arr = np.load(path, allow_pickle=False)
-        except (OSError, ValueError) as exc:
-            raise ScenarioError(
-                f"{source}: elevation.file: cannot read {str(path)!r} ({exc})"
-            ) from None
+        arr = _load_npy(path, "elevation.file", source)
         if getattr(arr, "shape", None) != base.shape:
             raise ScenarioError(
                 f"{source}: elevation.file: must hold an array of the map's shape {base.shape}, "
@@ -640,7 +743,17 @@ def _build(spec: ScenarioModel, *, name: str, source: str, base_dir: FsPath | No
         hidden_obstacles=hidden,
         moving_obstacles=tuple(MappingProxyType(m.model_dump()) for m in spec.moving_obstacles),
         drive=None if spec.drive is None else MappingProxyType(dict(spec.drive)),
+        terrain_model=_terrain_model(spec),
     )
+
+
+def _terrain_model(spec: ScenarioModel) -> TerrainModel | None:
+    """The ``elevation.model`` as a TerrainModel (checked by :func:`_relief` already)."""
+    if spec.elevation is None:
+        return None
+    from ..maps.traversability import TerrainModel
+
+    return TerrainModel(**(spec.elevation.model or {}))
 
 
 # ---------------------------------------------------------------------- the report's CSV array
@@ -658,6 +771,9 @@ def load_obstacle_csv(path: str | os.PathLike[str]) -> list[Obstacle]:
         Missing file, wrong column count, bad number or shape code, naming ``file:line``.
     """
     p = FsPath(os.fspath(path))
+    why = _not_a_file(p)
+    if why is not None and why != "missing":  # a FIFO would block read_text
+        raise ScenarioError(f"{p}: {why}, expected an obstacle CSV file")
     try:
         lines = p.read_text(encoding="utf-8").splitlines()
     except (OSError, UnicodeDecodeError) as exc:
