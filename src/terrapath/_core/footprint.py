@@ -58,38 +58,55 @@ def heading_bin(yaw, n_headings):
 
 @njit(cache=True, nogil=True)
 def _rect_box_dist(c, s, rear, front, hw, bx0, bx1, by0, by1):
-    """Distance between the rectangle (heading ``(c, s)``, at the origin) and the box."""
-    # rectangle corners in the world frame
-    cxs = np.empty(4)
-    cys = np.empty(4)
-    us = (rear, front, front, rear)
-    vs = (-hw, -hw, hw, hw)
-    for i in range(4):
-        cxs[i] = us[i] * c - vs[i] * s
-        cys[i] = us[i] * s + vs[i] * c
+    """Distance between the rectangle (heading ``(c, s)``, at the origin) and the box.
+
+    Scalars only (no arrays allocated): the table build calls it millions of times.
+    """
+    # rectangle corners in the world frame: rear-right, front-right, front-left, rear-left
+    x0 = rear * c + hw * s
+    y0 = rear * s - hw * c
+    x1 = front * c + hw * s
+    y1 = front * s - hw * c
+    x2 = front * c - hw * s
+    y2 = front * s + hw * c
+    x3 = rear * c - hw * s
+    y3 = rear * s + hw * c
     # separating axis test: x, y (the box's axes), then the rectangle's own axes
-    separated = cxs.max() < bx0 or cxs.min() > bx1 or cys.max() < by0 or cys.min() > by1
+    separated = (
+        max(x0, x1, x2, x3) < bx0
+        or min(x0, x1, x2, x3) > bx1
+        or max(y0, y1, y2, y3) < by0
+        or min(y0, y1, y2, y3) > by1
+    )
     if not separated:
-        bxs = (bx0, bx1, bx1, bx0)
-        bys = (by0, by0, by1, by1)
-        umin = np.inf
-        umax = -np.inf
-        vmin = np.inf
-        vmax = -np.inf
-        for i in range(4):
-            u = bxs[i] * c + bys[i] * s
-            v = -bxs[i] * s + bys[i] * c
-            umin = min(umin, u)
-            umax = max(umax, u)
-            vmin = min(vmin, v)
-            vmax = max(vmax, v)
-        separated = umax < rear or umin > front or vmax < -hw or vmin > hw
+        u0 = bx0 * c + by0 * s
+        u1 = bx1 * c + by0 * s
+        u2 = bx1 * c + by1 * s
+        u3 = bx0 * c + by1 * s
+        v0 = -bx0 * s + by0 * c
+        v1 = -bx1 * s + by0 * c
+        v2 = -bx1 * s + by1 * c
+        v3 = -bx0 * s + by1 * c
+        separated = (
+            max(u0, u1, u2, u3) < rear
+            or min(u0, u1, u2, u3) > front
+            or max(v0, v1, v2, v3) < -hw
+            or min(v0, v1, v2, v3) > hw
+        )
         if not separated:
             return 0.0
     best = np.inf
     for i in range(4):  # rectangle corners to the box
-        ddx = max(bx0 - cxs[i], 0.0, cxs[i] - bx1)
-        ddy = max(by0 - cys[i], 0.0, cys[i] - by1)
+        if i == 0:
+            px, py = x0, y0
+        elif i == 1:
+            px, py = x1, y1
+        elif i == 2:
+            px, py = x2, y2
+        else:
+            px, py = x3, y3
+        ddx = max(bx0 - px, 0.0, px - bx1)
+        ddy = max(by0 - py, 0.0, py - by1)
         best = min(best, math.hypot(ddx, ddy))
     for i in range(4):  # box corners to the rectangle, in its frame
         px = bx0 if i == 0 or i == 3 else bx1
@@ -100,6 +117,43 @@ def _rect_box_dist(c, s, rear, front, hw, bx0, bx1, by0, by1):
         dv = max(-hw - v, 0.0, v - hw)
         best = min(best, math.hypot(du, dv))
     return best
+
+
+@njit(cache=True, nogil=True)
+def _slab_extent(cxs, cys, y0, y1):
+    """``(lo, hi)`` in x of the convex polygon ``(cxs, cys)`` (4 vertices, in order) within the
+    slab ``y0 <= y <= y1``; ``lo > hi`` when they do not meet.
+
+    The polygon's part in the slab is convex and its vertices lie on the polygon's edges
+    clipped to the slab, so their clipped end points give the extent exactly.
+    """
+    lo = np.inf
+    hi = -np.inf
+    for i in range(4):
+        ax = cxs[i]
+        ay = cys[i]
+        bx = cxs[(i + 1) % 4]
+        by = cys[(i + 1) % 4]
+        t0 = 0.0
+        t1 = 1.0
+        dy = by - ay
+        if dy == 0.0:
+            if ay < y0 or ay > y1:
+                continue
+        else:
+            ta = (y0 - ay) / dy
+            tb = (y1 - ay) / dy
+            if ta > tb:
+                ta, tb = tb, ta
+            t0 = max(t0, ta)
+            t1 = min(t1, tb)
+            if t0 > t1:
+                continue
+        xa = ax + t0 * (bx - ax)
+        xb = ax + t1 * (bx - ax)
+        lo = min(lo, xa, xb)
+        hi = max(hi, xa, xb)
+    return lo, hi
 
 
 @njit(cache=True, nogil=True)
@@ -122,6 +176,12 @@ def build_footprint_mask(rear, front, hw, n_headings, n_sub, n_sub_headings, mar
     mask : bool array, shape (n_headings, n_sub, n_sub, 2M+1, 2M+1)
     M : int
         Offset of the (0, 0) cell in the last two axes.
+
+    Distance tests grow with the body's perimeter, not its area: in each row the boxes ``C - P``
+    that meet the body itself follow from its extent in the row's slab (:func:`_slab_extent`)
+    with no test, and only the few cells beyond them that the body's extent in the slab grown
+    by the reach can touch are tested with :func:`_rect_box_dist`. The table is the one the
+    test of every cell of the bounding box gives (the test suite compares them).
     """
     rc = math.sqrt(max(front, -rear) ** 2 + hw * hw)
     M = math.ceil(rc + margin + eps) + 2
@@ -131,50 +191,53 @@ def build_footprint_mask(rear, front, hw, n_headings, n_sub, n_sub_headings, mar
     e = D / n_sub_headings
     h = 1.0 / n_sub
     reach = margin + eps
+    cxs = np.empty(4)
+    cys = np.empty(4)
+    us = (rear, front, front, rear)
+    vs = (-hw, -hw, hw, hw)
     for k in range(n_headings):
         for j in range(n_sub_headings):
             th = k * D - 0.5 * D + (j + 0.5) * e
             c = math.cos(th)
             s = math.sin(th)
-            # axis-aligned bounds of the rectangle at this heading
-            xmin = np.inf
-            xmax = -np.inf
-            ymin = np.inf
-            ymax = -np.inf
-            for u in (rear, front):
-                for v in (-hw, hw):
-                    x = u * c - v * s
-                    y = u * s + v * c
-                    xmin = min(xmin, x)
-                    xmax = max(xmax, x)
-                    ymin = min(ymin, y)
-                    ymax = max(ymax, y)
+            for i in range(4):
+                cxs[i] = us[i] * c - vs[i] * s
+                cys[i] = us[i] * s + vs[i] * c
+            xmin = cxs.min()
+            xmax = cxs.max()
+            ymin = cys.min()
+            ymax = cys.max()
             for sy in range(n_sub):
                 b = sy * h
                 for sx in range(n_sub):
                     a = sx * h
-                    # cells whose box C - P = [cx - a - h, cx + 1 - a] can come within reach
-                    cx0 = math.floor(xmin - reach - 1.0 + a)
-                    cx1 = math.ceil(xmax + reach + a + h)
-                    cy0 = math.floor(ymin - reach - 1.0 + b)
-                    cy1 = math.ceil(ymax + reach + b + h)
-                    for cy in range(max(cy0, -M), min(cy1, M) + 1):
-                        for cx in range(max(cx0, -M), min(cx1, M) + 1):
-                            if mask[k, sy, sx, cy + M, cx + M]:
-                                continue
-                            d = _rect_box_dist(
-                                c,
-                                s,
-                                rear,
-                                front,
-                                hw,
-                                cx - a - h,
-                                cx + 1.0 - a,
-                                cy - b - h,
-                                cy + 1.0 - b,
-                            )
-                            if d <= reach:
-                                mask[k, sy, sx, cy + M, cx + M] = True
+                    row = mask[k, sy, sx]
+                    cx0 = max(math.floor(xmin - reach - 1.0 + a), -M)
+                    cx1 = min(math.ceil(xmax + reach + a + h), M)
+                    cy0 = max(math.floor(ymin - reach - 1.0 + b), -M)
+                    cy1 = min(math.ceil(ymax + reach + b + h), M)
+                    for cy in range(cy0, cy1 + 1):
+                        by0 = cy - b - h
+                        by1 = cy + 1.0 - b
+                        # a superset of the run: the body within reach of the slab, grown
+                        glo, ghi = _slab_extent(cxs, cys, by0 - reach, by1 + reach)
+                        if glo > ghi:
+                            continue
+                        g0 = max(math.ceil(glo - reach + a - 1.0), cx0)
+                        g1 = min(math.floor(ghi + reach + a + h), cx1)
+                        # the boxes [cx - a - h, cx + 1 - a] meeting the body itself: distance 0
+                        lo, hi = _slab_extent(cxs, cys, by0, by1)
+                        r0 = math.ceil(lo + a - 1.0) if lo <= hi else g1 + 1
+                        r1 = math.floor(hi + a + h) if lo <= hi else g1
+                        for cx in range(g0, g1 + 1):
+                            if r0 <= cx <= r1:
+                                row[cy + M, cx + M] = True
+                            elif not row[cy + M, cx + M]:
+                                d = _rect_box_dist(
+                                    c, s, rear, front, hw, cx - a - h, cx + 1.0 - a, by0, by1
+                                )
+                                if d <= reach:
+                                    row[cy + M, cx + M] = True
     return mask, M
 
 

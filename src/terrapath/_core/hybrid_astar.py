@@ -77,7 +77,14 @@ from numba import njit
 
 from .attitude import OBJ_TIME
 from .attitude import P_OBJECTIVE as A_OBJECTIVE  # a slot of weight_at's params, not of fp
-from .curves import dubins_distance, dubins_sample, rs_distance, rs_sample, wrap_angle
+from .curves import (
+    bicycle_step,
+    dubins_distance,
+    dubins_sample,
+    rs_distance,
+    rs_sample,
+    wrap_angle,
+)
 from .footprint import first_colliding_pose, footprint_collides
 from .heap import heap_grow, heap_pop, heap_push
 from .protocol import (
@@ -105,6 +112,8 @@ __all__ = [
     "LIMIT",
     "REACHED_SHOT",
     "REACHED_TOLERANCE",
+    "arc_samples",
+    "backward_advance",
     "backward_value",
     "curve_heuristic",
     "extract_poses",
@@ -190,6 +199,34 @@ B_EXP = ST_EXPANSIONS
 B_STATUS = ST_STATUS
 
 _HASH_MUL = 2654435761
+#: "No expansion limit" of the lazy backward search (an int64 it never reaches).
+_NO_STOP = 1 << 62
+
+
+# ============================================================================ primitives
+@njit(cache=True, nogil=True)
+def arc_samples(n_headings, steer, gears, length, n_samp, wheelbase):
+    """Sample poses of constant-steering arcs from every bin centre (the primitives' table).
+
+    ``samples[k, p, j]`` is :func:`~terrapath._core.curves.bicycle_step` from ``(0, 0,
+    wrap(k D))`` at steering ``steer[p]`` over the signed distance ``gears[p] x length x (j + 1)
+    / n_samp`` (``D = 2 pi / n_headings``): the loop :func:`terrapath.motion.primitives.
+    arc_primitives` ran in Python, compiled (the same function, so the same rounding).
+    """
+    n_prim = steer.shape[0]
+    out = np.empty((n_headings, n_prim, n_samp, 3))
+    bin_rad = _TWO_PI / n_headings
+    for k in range(n_headings):
+        th = wrap_angle(k * bin_rad)
+        for p in range(n_prim):
+            for j in range(n_samp):
+                sx, sy, syaw = bicycle_step(
+                    0.0, 0.0, th, steer[p], gears[p] * length * (j + 1) / n_samp, wheelbase
+                )
+                out[k, p, j, 0] = sx
+                out[k, p, j, 1] = sy
+                out[k, p, j, 2] = syaw
+    return out
 
 
 # ============================================================================ hash table
@@ -229,8 +266,11 @@ def hash_rehash(hkeys, hvals, capacity):
 
 # ============================================================================ lazy cost-to-go
 @njit(cache=True, nogil=True)
-def _backward_run(hcost, mask, W, target, hscale, bg, bstamp, keys, ties, items, bstate, query):
-    """Resume the backward A* until ``query`` is closed, the heap is empty, or it needs to grow.
+def _backward_run(
+    hcost, mask, W, target, hscale, bg, bstamp, keys, ties, items, bstate, query, stop_exp
+):
+    """Resume the backward A* until ``query`` is closed, the heap is empty, it needs to grow,
+    or its expansion count reaches ``stop_exp`` (status ``LIMIT``).
 
     ``bstamp``: 0 unseen, 1 open, 2 closed. Keys are ``g + hscale x octile(cell, target)``
     (consistent), so each closed cell's ``bg`` is its exact cost-to-go.
@@ -246,6 +286,9 @@ def _backward_run(hcost, mask, W, target, hscale, bg, bstamp, keys, ties, items,
     while bstamp[query] != 2:
         if size == 0:
             status = EXHAUSTED
+            break
+        if exp >= stop_exp:
+            status = LIMIT
             break
         if size + 8 > cap:
             status = GROW
@@ -301,10 +344,42 @@ def backward_value(hcost, mask, W, target, hscale, bg, bstamp, keys, ties, items
         if bstate[B_STATUS] == EXHAUSTED:
             return _INF, keys, ties, items
         bstate[B_STATUS] = RUNNING
-        _backward_run(hcost, mask, W, target, hscale, bg, bstamp, keys, ties, items, bstate, query)
+        _backward_run(
+            hcost, mask, W, target, hscale, bg, bstamp, keys, ties, items, bstate, query, _NO_STOP
+        )
         if bstate[B_STATUS] == GROW:
             keys, ties, items = heap_grow(keys, ties, items, bstate[B_SIZE])
             bstate[B_STATUS] = RUNNING
+
+
+@njit(cache=True, nogil=True)
+def backward_advance(
+    hcost, mask, W, target, hscale, bg, bstamp, keys, ties, items, bstate, query, todo
+):
+    """Resume the lazy search for at most ``todo`` expansions towards closing ``query``.
+
+    The adapter calls it in chunks between clock checks before the search starts, so that the
+    start's heuristic value (the one lookup that may run the backward search across the whole
+    map) counts against ``max_time_s``. Returns ``(done, keys, ties, items)``: ``done`` is 1
+    once ``query`` is closed or the search is exhausted (:func:`backward_value` then answers at
+    once), 0 when ``todo`` ran out first.
+    """
+    stop = bstate[B_EXP] + todo
+    while True:
+        if bstamp[query] == 2 or bstate[B_STATUS] == EXHAUSTED:
+            return 1, keys, ties, items
+        if bstate[B_EXP] >= stop:
+            return 0, keys, ties, items
+        bstate[B_STATUS] = RUNNING
+        _backward_run(
+            hcost, mask, W, target, hscale, bg, bstamp, keys, ties, items, bstate, query, stop
+        )
+        if bstate[B_STATUS] == GROW:
+            keys, ties, items = heap_grow(keys, ties, items, bstate[B_SIZE])
+            bstate[B_STATUS] = RUNNING
+        elif bstate[B_STATUS] == LIMIT:
+            bstate[B_STATUS] = RUNNING
+            return 0, keys, ties, items
 
 
 # ============================================================================ search helpers

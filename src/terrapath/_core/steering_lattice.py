@@ -83,6 +83,10 @@ __all__ = [
     "FOUND",
     "LIMIT",
     "RUNNING",
+    "centre_values",
+    "corner_run",
+    "corner_seed",
+    "corner_weights",
     "extract_lattice_path",
     "lattice_heuristic_at",
     "lattice_heuristic_fields",
@@ -533,18 +537,15 @@ def _goal_cells(cost, gx, gy, goal_tol):
 
 
 @njit(cache=True, nogil=True)
-def _corner_dijkstra(cost, seed, side_scale, diag_scale):
-    """Shortest distances over the corners from the corners of the ``seed`` cells.
+def corner_weights(cost, side_scale, diag_scale):
+    """Edge weights of the corner graph: ``(hw, vw, dw)`` with an ``inf`` border.
 
     A cell side weighs ``side_scale x`` the cheaper of its (free) cells; with ``diag_scale > 0``
-    the two diagonals of each free cell weigh ``diag_scale x`` its cost. Weights are tabulated
-    with an ``inf`` border so the loop has no bounds tests. Returns shape (ny + 1, nx + 1).
+    the two diagonals of each free cell weigh ``diag_scale x`` its cost. ``hw[cy, cx + 1]``:
+    side (cx, cy)-(cx + 1, cy); ``vw[cy + 1, cx]``: side (cx, cy)-(cx, cy + 1); ``dw[iy + 1,
+    ix + 1]``: the diagonals of cell (ix, iy).
     """
     ny, nx = cost.shape
-    W = nx + 1
-    n = W * (ny + 1)
-    # hw[cy, cx + 1]: side (cx, cy)-(cx + 1, cy); vw[cy + 1, cx]: side (cx, cy)-(cx, cy + 1);
-    # dw[iy + 1, ix + 1]: the diagonals of cell (ix, iy).
     hw = np.full((ny + 1, nx + 2), _INF)
     vw = np.full((ny + 2, nx + 1), _INF)
     dw = np.full((ny + 2, nx + 2), _INF)
@@ -559,11 +560,14 @@ def _corner_dijkstra(cost, seed, side_scale, diag_scale):
             vw[iy + 1, ix + 1] = min(vw[iy + 1, ix + 1], side_scale * c)
             if diag_scale > 0.0:
                 dw[iy + 1, ix + 1] = diag_scale * c
-    dist = np.full(n, _INF)
-    cap = n + 64
-    keys = np.empty(cap, dtype=np.float64)
-    ties = np.empty(cap, dtype=np.float64)
-    items = np.empty(cap, dtype=np.int32)
+    return hw, vw, dw
+
+
+@njit(cache=True, nogil=True)
+def corner_seed(seed, dist, keys, ties, items):
+    """Open the corners of the ``seed`` cells at distance 0; returns the heap's size."""
+    ny, nx = seed.shape
+    W = nx + 1
     size = 0
     for iy in range(ny):
         for ix in range(nx):
@@ -574,11 +578,19 @@ def _corner_dijkstra(cost, seed, side_scale, diag_scale):
                         if dist[v] > 0.0:
                             dist[v] = 0.0
                             size = heap_push(keys, ties, items, size, 0.0, 0.0, v)
-    diag = diag_scale > 0.0
-    while size > 0:
+    return size
+
+
+@njit(cache=True, nogil=True)
+def corner_run(hw, vw, dw, diag, W, dist, keys, ties, items, size, todo):
+    """Resume the corner Dijkstra for at most ``todo`` heap pops; returns ``(size, keys,
+    ties, items)`` (``size == 0``: done). The heap grows when it must."""
+    pops = 0
+    while size > 0 and pops < todo:
         v = items[0]
         dv = keys[0]
         size = heap_pop(keys, ties, items, size)
+        pops += 1
         if dv > dist[v]:
             continue  # a stale entry
         if size + 8 > keys.shape[0]:
@@ -608,7 +620,43 @@ def _corner_dijkstra(cost, seed, side_scale, diag_scale):
             if nd < dist[u]:
                 dist[u] = nd
                 size = heap_push(keys, ties, items, size, nd, 0.0, u)
+    return size, keys, ties, items
+
+
+@njit(cache=True, nogil=True)
+def _corner_dijkstra(cost, seed, side_scale, diag_scale):
+    """Shortest distances over the corners from the corners of the ``seed`` cells.
+
+    The graph of :func:`corner_weights`, searched to the end (:func:`corner_run`). Returns
+    shape (ny + 1, nx + 1).
+    """
+    ny, nx = cost.shape
+    W = nx + 1
+    n = W * (ny + 1)
+    hw, vw, dw = corner_weights(cost, side_scale, diag_scale)
+    dist = np.full(n, _INF)
+    cap = n + 64
+    keys = np.empty(cap, dtype=np.float64)
+    ties = np.empty(cap, dtype=np.float64)
+    items = np.empty(cap, dtype=np.int32)
+    size = corner_seed(seed, dist, keys, ties, items)
+    corner_run(hw, vw, dw, diag_scale > 0.0, W, dist, keys, ties, items, size, 1 << 62)
     return dist.reshape(ny + 1, W)
+
+
+@njit(cache=True, nogil=True)
+def centre_values(cost, seed, bc):
+    """Potential B at the cell centres from its corner values ``bc`` (see below)."""
+    ny, nx = cost.shape
+    bm = np.full((ny, nx), _INF)
+    for iy in range(ny):
+        for ix in range(nx):
+            if seed[iy, ix] != 0:
+                bm[iy, ix] = 0.0
+            elif cost[iy, ix] < _INF:
+                lo = min(bc[iy, ix], bc[iy, ix + 1], bc[iy + 1, ix], bc[iy + 1, ix + 1])
+                bm[iy, ix] = lo + 0.5 * cost[iy, ix]
+    return bm
 
 
 @njit(cache=True, nogil=True)
@@ -653,16 +701,7 @@ def lattice_heuristic_fields(cost, gx, gy, goal_tol):
     # distances are those of the corner graph with diagonals at the full cell cost, and a
     # centre's value follows from its corners.
     bc = _corner_dijkstra(cost, seed, 1.0, 1.0)
-    ny, nx = cost.shape
-    bm = np.full((ny, nx), _INF)
-    for iy in range(ny):
-        for ix in range(nx):
-            if seed[iy, ix] != 0:
-                bm[iy, ix] = 0.0
-            elif cost[iy, ix] < _INF:
-                lo = min(bc[iy, ix], bc[iy, ix + 1], bc[iy + 1, ix], bc[iy + 1, ix + 1])
-                bm[iy, ix] = lo + 0.5 * cost[iy, ix]
-    return a, bc, bm
+    return a, bc, centre_values(cost, seed, bc)
 
 
 @njit(cache=True, nogil=True, inline="always")

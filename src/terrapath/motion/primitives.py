@@ -36,7 +36,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._core import curves
 from .._core import footprint as _fp
 from ..config import check_int_range, check_positive, check_range
 from ..errors import InvalidParameter
@@ -46,6 +45,7 @@ from .vehicle import Vehicle
 
 __all__ = [
     "MAX_BODY_CELLS",
+    "MAX_TABLE_BYTES",
     "ArcPrimitives",
     "OrientedFootprints",
     "arc_primitives",
@@ -71,6 +71,22 @@ def _check_vehicle(vehicle: Vehicle) -> Vehicle:
 #: size and build time grow with the square of it and each pose's check with its area: at 124
 #: cells (the quad bike on 0.01 m cells) Hybrid A* manages about 200 expansions a second.
 MAX_BODY_CELLS = 128
+
+#: The default size limit, bytes, of one table (the arc primitives' samples, or a footprint
+#: table and its build mask), checked before it is built: 1 GiB. :func:`arc_primitives` and
+#: :func:`oriented_footprints` take ``max_bytes``; Hybrid A* passes its ``max_table_mib``.
+MAX_TABLE_BYTES = 1 << 30
+
+
+def _check_table_bytes(what: str, nbytes: float, max_bytes: int | None, fix: str) -> None:
+    """Raise :class:`InvalidParameter` when a table of ``nbytes`` exceeds the limit."""
+    limit = MAX_TABLE_BYTES if max_bytes is None else int(max_bytes)
+    if nbytes <= limit:
+        return
+    raise InvalidParameter(
+        f"vehicle: {what} would take {nbytes / 2**20:.4g} MiB, more than the limit of "
+        f"{limit / 2**20:.4g} MiB (Hybrid A*'s max_table_mib); {fix}"
+    )
 
 
 def check_body_cells(vehicle: Vehicle, resolution_m: float) -> None:
@@ -236,6 +252,7 @@ def oriented_footprints(
     *,
     n_sub: int | None = None,
     n_sub_headings: int | None = None,
+    max_bytes: int | None = None,
 ) -> OrientedFootprints:
     """Precompute the conservative oriented footprints of ``vehicle`` on ``resolution_m`` cells.
 
@@ -259,6 +276,10 @@ def oriented_footprints(
         or ``rho <= r_c / 400`` (0.25 % of the body's circumscribed radius) where that is more:
         a body many cells long then needs about 18 sample headings instead of 64, and its table
         is built several times faster for a margin of a fraction of a cell.
+    max_bytes : int or None
+        Size limit of the table and its build mask, bytes (default :data:`MAX_TABLE_BYTES`):
+        the size follows from the body's cells, ``n_headings`` and ``n_sub`` and is checked
+        before anything is built.
 
     Returns
     -------
@@ -267,7 +288,8 @@ def oriented_footprints(
     Raises
     ------
     InvalidParameter
-        The body spans more than :data:`MAX_BODY_CELLS` cells (:func:`check_body_cells`).
+        The body spans more than :data:`MAX_BODY_CELLS` cells (:func:`check_body_cells`), or
+        its table would exceed ``max_bytes``.
     """
     v = _check_vehicle(vehicle)
     unit = _unit_grid(resolution_m)
@@ -292,6 +314,18 @@ def oriented_footprints(
     else:
         nsh = check_int_range("n_sub_headings", n_sub_headings, 1, 64)
     margin = rc * half_bin / nsh
+    # Size first: the build mask (one byte per row and cell of the body's square) and the CSR
+    # table (two int64 per cell a pose may touch: about the body's area grown by a cell).
+    m_est = math.ceil(rc + margin + 1e-9) + 2
+    rows_n = nh * ns * ns
+    touched = (front - rear + 2.0 + 2.0 * margin) * (2.0 * hw + 2.0 + 2.0 * margin)
+    _check_table_bytes(
+        f"the footprint table of a {v.length_m:g} x {v.width_m:g} m body on "
+        f"{unit.resolution:g} m cells ({nh} headings, {ns} x {ns} sub-cells)",
+        rows_n * ((2 * m_est + 1) ** 2 + 16.0 * touched),
+        max_bytes,
+        "use coarser cells or fewer n_headings",
+    )
     mask, m = _fp.build_footprint_mask(rear, front, hw, nh, ns, nsh, margin, 1e-9)
     rows = mask.reshape(nh * ns * ns, -1)
     counts = rows.sum(axis=1)
@@ -370,6 +404,7 @@ def arc_primitives(
     reverse: bool = False,
     *,
     sample_step_cells: float = 0.5,
+    max_bytes: int | None = None,
 ) -> ArcPrimitives:
     """Constant-steering arc primitives for every heading bin (see the module docstring).
 
@@ -391,11 +426,17 @@ def arc_primitives(
         Also the same arcs driven backwards.
     sample_step_cells : float, default 0.5
         Largest spacing of the collision-check samples along an arc, cells.
+    max_bytes : int or None
+        Size limit of the samples, bytes (default :data:`MAX_TABLE_BYTES`), checked before
+        they are computed: a vehicle that can hardly steer (a lock of 1e-6 degrees: a turning
+        radius of 50,000 km) has primitives as long as a bin of its turning circle, with a
+        sample every ``sample_step_cells``.
 
     Raises
     ------
     InvalidParameter
-        If ``n_steer`` is even or < 3, or if no arc of radius ``R`` has the requested chord (``2 R < chord``).
+        If ``n_steer`` is even or < 3, if no arc of radius ``R`` has the requested chord
+        (``2 R < chord``), or if the samples would exceed ``max_bytes``.
     """
     v = _check_vehicle(vehicle)
     unit = _unit_grid(resolution_m)
@@ -427,13 +468,21 @@ def arc_primitives(
     steer = np.arctan(kappa * wheelbase)
     gears = [1, -1] if reverse else [1]
     n_prim = ns * len(gears)
-    n_samp = max(1, math.ceil(length / step))
+    n_samp_f = max(1.0, math.ceil(length / step))
+    _check_table_bytes(
+        f"a turning radius of {v.min_turn_radius:.4g} m (max_steer_deg={v.max_steer_deg:g}) "
+        f"makes arc primitives {unit.cells_to_metres(length):.4g} m long: their "
+        f"{nh * n_prim * n_samp_f:.4g} samples",
+        nh * n_prim * n_samp_f * 3 * 8.0,
+        max_bytes,
+        "steer more sharply, use coarser cells, a larger sample_step_cells or fewer n_headings",
+    )
+    n_samp = int(n_samp_f)
     dyaw = np.empty(n_prim)
     dbin = np.empty(n_prim, dtype=np.int64)
     steer_rad = np.empty(n_prim)
     steer_index = np.empty(n_prim, dtype=np.int64)
     direction = np.empty(n_prim, dtype=np.int8)
-    samples = np.empty((nh, n_prim, n_samp, 3))
     for g_i, gear in enumerate(gears):
         for i in range(ns):
             p = g_i * ns + i
@@ -442,13 +491,13 @@ def arc_primitives(
             steer_rad[p] = steer[i]
             steer_index[p] = i
             direction[p] = gear
-            for k in range(nh):
-                th = curves.wrap_angle(k * bin_rad)
-                for j in range(n_samp):
-                    sx, sy, syaw = curves.bicycle_step(
-                        0.0, 0.0, th, steer[i], gear * length * (j + 1) / n_samp, wheelbase
-                    )
-                    samples[k, p, j] = (sx, sy, syaw)
+    # imported here: only Hybrid A* builds primitives, and the warm-up's reach of the modules
+    # a drive imports (the body check) must not count this kernel as one a drive calls
+    from .._core.hybrid_astar import arc_samples
+
+    samples = arc_samples(
+        nh, steer_rad, direction.astype(np.float64), float(length), n_samp, float(wheelbase)
+    )
     out = ArcPrimitives(
         n_headings=nh,
         dx=samples[:, :, -1, 0].copy(),

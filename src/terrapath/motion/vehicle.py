@@ -16,7 +16,7 @@ import numpy as np
 from ..config import option, validate_options
 from ..errors import InvalidParameter
 
-__all__ = ["Vehicle"]
+__all__ = ["Vehicle", "as_vehicle"]
 
 
 @dataclass(frozen=True)
@@ -142,3 +142,29 @@ class Vehicle:
         assert self.rear_overhang_m is not None
         front = self.length_m - self.rear_overhang_m
         return math.hypot(max(front, self.rear_overhang_m), self.width_m / 2.0)
+
+
+def as_vehicle(value: Any, what: str = "vehicle") -> Vehicle | None:
+    """``value`` as a :class:`Vehicle`: ``None`` stays ``None``, a string names a preset.
+
+    A planner's ``vehicle`` argument goes through this, so that ``vehicle="car"`` plans for
+    :func:`~terrapath.motion.presets.vehicle_preset`'s car instead of being ignored, and any
+    other type is refused by name.
+
+    >>> round(as_vehicle("car").min_turn_radius, 2), as_vehicle(None)
+    (3.86, None)
+    >>> as_vehicle(3)
+    Traceback (most recent call last):
+    ...
+    terrapath.errors.InvalidParameter: vehicle: must be a terrapath.Vehicle or a preset name (quad-bike, turtlebot3, turtlebot3-waffle, car), got int 3
+    """
+    if value is None or isinstance(value, Vehicle):
+        return value
+    from .presets import VEHICLE_PRESETS, vehicle_preset
+
+    if isinstance(value, str):
+        return vehicle_preset(value)
+    raise InvalidParameter(
+        f"{what}: must be a terrapath.Vehicle or a preset name ({', '.join(VEHICLE_PRESETS)}), "
+        f"got {type(value).__name__} {value!r}"
+    )

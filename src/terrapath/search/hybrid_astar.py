@@ -62,6 +62,7 @@ with ``stats["limit"]``).
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, replace
 from functools import lru_cache
 from typing import TYPE_CHECKING, Any
@@ -93,11 +94,11 @@ from ..motion.primitives import (
     body_overlaps_lethal,
     check_body_cells,
 )
-from ..motion.vehicle import Vehicle
+from ..motion.vehicle import Vehicle, as_vehicle
 from ..path.metrics import path_cost
 from ..path.path import Path
 from ..types import PointLike
-from ._common import Query, WorkspaceCache, check_point, run_chunked
+from ._common import Query, WorkspaceCache, check_point, run_chunked, snap_endpoints
 from .astar import workspace
 from .heuristics import cost_to_go, min_pace
 from .hybrid_smoother import footprints_for, smooth_hybrid_path
@@ -164,7 +165,11 @@ class HybridAStarOptions:
         with ``objective="time"``, where a shot is an incumbent (module docstring).
     goal_tolerance_m : float or None
         A state within this distance of the goal (and heading tolerance) ends the search;
-        ``None``: half a primitive's length.
+        ``None``: half a primitive's length, at most one cell or half the body's length,
+        whichever is larger (a vehicle that can hardly steer has primitives tens of metres
+        long: half of one is no tolerance). ``stats["goal_tolerance_m"]`` is the one used;
+        a path that reaches the goal ends within it (exactly on the goal pose after an
+        analytic shot).
     goal_heading_tolerance_deg : float, default 5.0
         Heading tolerance of that test, degrees in [0, 180].
     goal_heading_mode : {"auto", "fixed", "either", "any"}, default "auto"
@@ -181,6 +186,12 @@ class HybridAStarOptions:
         median is 15 ms) (docs/design-notes.md, default time budgets).
     smooth : bool, default True
         Smooth the path (:func:`terrapath.search.hybrid_smoother.smooth_hybrid_path`).
+    max_table_mib : float, default 1024
+        The most memory, MiB (> 0), the arc primitives' samples or the footprint table may
+        take; their size is computed from the vehicle, the map's resolution and these options
+        before anything is built, and a larger one is refused with ``InvalidParameter`` (a
+        steering lock of 1e-6 degrees makes primitives thousands of kilometres long, 140 GiB
+        of samples). Raise it for a big body on fine cells.
     """
 
     n_headings: int = option(72, ge=8, le=720)
@@ -206,6 +217,7 @@ class HybridAStarOptions:
     max_expansions: int | None = max_expansions_option()
     max_time_s: float | None = max_time_option(10.0)
     smooth: bool = option(True)
+    max_table_mib: float = option(1024.0, gt=0)
 
     def __post_init__(self) -> None:
         given = validate_options(self)
@@ -233,9 +245,17 @@ def _primitives(
     chord: float,
     reverse: bool,
     step: float,
+    max_bytes: int,
 ) -> ArcPrimitives:
     return arc_primitives(
-        vehicle, resolution, n_headings, n_steer, chord, reverse, sample_step_cells=step
+        vehicle,
+        resolution,
+        n_headings,
+        n_steer,
+        chord,
+        reverse,
+        sample_step_cells=step,
+        max_bytes=max_bytes,
     )
 
 
@@ -353,10 +373,11 @@ def _tables(
         )
     rs = opts.motion_model == "reeds-shepp"
     nh = opts.n_headings
+    limit = int(opts.max_table_mib * 2**20)
     prims = _primitives(
-        veh, grid.resolution, nh, opts.n_steer, opts.chord_cells, rs, opts.sample_step_cells
+        veh, grid.resolution, nh, opts.n_steer, opts.chord_cells, rs, opts.sample_step_cells, limit
     )
-    return prims, footprints_for(veh, grid.resolution, nh), radius_cells
+    return prims, footprints_for(veh, grid.resolution, nh, max_bytes=limit), radius_cells
 
 
 def _body_hits(
@@ -370,6 +391,56 @@ def _body_hits(
     ):
         return False
     return body_overlaps_lethal(grid, veh, (x, y, yaw))
+
+
+def _disc_clear(grid: GridMap, veh: Vehicle, x: float, y: float) -> bool:
+    """Whether no lethal or off-map cell meets the square around the body's circumscribed
+    circle at ``(x, y)``: then the body is free at every heading (one slice of the map)."""
+    rc = grid.metres_to_cells(veh.circumscribed_radius_m)
+    gx, gy = (float(v) for v in grid.world_to_grid((x, y)))
+    x0, x1 = math.floor(gx - rc), math.floor(gx + rc)
+    y0, y1 = math.floor(gy - rc), math.floor(gy + rc)
+    if x0 < 0 or y0 < 0 or x1 >= grid.nx or y1 >= grid.ny:
+        return False
+    return not bool(grid.lethal[y0 : y1 + 1, x0 : x1 + 1].any())
+
+
+def _check_body_exact(grid: GridMap, veh: Vehicle, p: _Poses, nh: int) -> None:
+    """:func:`_check_body` with the exact body test, before any table is built.
+
+    A body that cannot stand at the start or at any goal pose fails here at once, however
+    big (the footprint tables of a 100 m body take long to build, and are not needed to say
+    it does not fit). The points themselves were checked before (every method's message).
+    """
+    (sx, sy), (gx, gy) = p.start, p.goal
+    if not _disc_clear(grid, veh, sx, sy) and body_overlaps_lethal(grid, veh, (sx, sy, p.yaw)):
+        raise StartBlocked(
+            f"start: the vehicle footprint at pose {_pose_text(sx, sy, p.yaw)} collides with a "
+            "lethal cell or leaves the map"
+        )
+    if _disc_clear(grid, veh, gx, gy):
+        return
+    if p.mode == "fixed":
+        yaws = [p.goal_yaw]
+    elif p.mode == "either":
+        yaws = [p.goal_yaw, p.goal_yaw2]
+    else:
+        yaws = [2.0 * math.pi * k / nh for k in range(nh)]
+    if all(body_overlaps_lethal(grid, veh, (gx, gy, yaw)) for yaw in yaws):
+        _goal_blocked(p)
+
+
+def _goal_blocked(p: _Poses) -> None:
+    gx, gy = p.goal
+    what = {
+        "fixed": f"pose {_pose_text(gx, gy, p.goal_yaw)}",
+        "either": "both goal headings",
+        "any": "every heading",
+    }[p.mode]
+    raise GoalBlocked(
+        f"goal: the vehicle footprint at {format_xy(gx, gy)} collides with a lethal cell or "
+        f"leaves the map at {what}"
+    )
 
 
 def _check_body(grid: GridMap, veh: Vehicle, fps: OrientedFootprints, p: _Poses, nh: int) -> None:
@@ -404,15 +475,7 @@ def _check_body(grid: GridMap, veh: Vehicle, fps: OrientedFootprints, p: _Poses,
             for k in range(nh)
         )
     if not goal_free:
-        what = {
-            "fixed": f"pose {_pose_text(gx, gy, p.goal_yaw)}",
-            "either": "both goal headings",
-            "any": "every heading",
-        }[p.mode]
-        raise GoalBlocked(
-            f"goal: the vehicle footprint at {format_xy(gx, gy)} collides with a lethal cell or "
-            f"leaves the map at {what}"
-        )
+        _goal_blocked(p)
 
 
 @dataclass(frozen=True)
@@ -544,6 +607,17 @@ def _terrain_inputs(
     )  # fmt: skip
 
 
+def _goal_tolerance_cells(
+    grid: GridMap, opts: HybridAStarOptions, prims: ArcPrimitives, veh: Vehicle
+) -> float:
+    """``goal_tolerance_m`` in cells; by default half a primitive, at most one cell or half the
+    body's length (whichever is larger)."""
+    if opts.goal_tolerance_m is not None:
+        return float(grid.metres_to_cells(opts.goal_tolerance_m))
+    cap = max(1.0, grid.metres_to_cells(0.5 * veh.length_m))
+    return min(0.5 * float(prims.length_cells[0]), cap)
+
+
 def _kernel_params(
     grid: GridMap,
     opts: HybridAStarOptions,
@@ -553,13 +627,10 @@ def _kernel_params(
     radius_cells: float,
     ws: Any,
     term: _GridTerm,
+    veh: Vehicle,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The kernel's scalar parameters ``fp`` (float, ``K.P_*``) and ``ip`` (int, ``K.I_*``)."""
-    tol_cells = (
-        0.5 * float(prims.length_cells[0])
-        if opts.goal_tolerance_m is None
-        else grid.metres_to_cells(opts.goal_tolerance_m)
-    )
+    tol_cells = _goal_tolerance_cells(grid, opts, prims, veh)
     g_c = grid.world_to_grid(p.goal)
     gcx, gcy = p.goal_cell
     minc = grid.min_cost
@@ -637,6 +708,36 @@ class _Search:
         self.bheap = term.backward.heap
         self.state = np.zeros(K.N_STATE, dtype=np.int64)
         self.fstate = np.zeros(K.N_FSTATE)
+
+    def warm_start(self, cell: tuple[int, int], deadline: float | None) -> bool:
+        """Run the lazy backward search until ``cell`` is closed, in chunks between clock
+        checks; False when ``deadline`` (a ``perf_counter`` time) passed first. Also False
+        when the set-up before it already used the time."""
+        if deadline is not None and time.perf_counter() >= deadline:
+            return False
+        if self.term.mode != 1:
+            return True
+        bw, ws = self.term.backward, self.ws
+        query = ws.flat(*cell)
+        minc = float(self.fp[K.P_MINC])
+        chunk = 1 << 14
+        while True:
+            tk = time.perf_counter()
+            done, keys, ties, items = K.backward_advance(
+                self.term.hcost, self.term.bmask, ws.W, bw.target, minc, bw.bg, bw.bstamp,
+                *self.bheap, bw.bstate, query, chunk,
+            )  # fmt: skip
+            self.bheap = (keys, ties, items)
+            if done:
+                return True
+            if deadline is None:
+                chunk = 1 << 22
+                continue
+            now = time.perf_counter()
+            if now >= deadline:
+                return False
+            rate = chunk / max(now - tk, 1e-6)
+            chunk = int(min(max(0.5 * rate * (deadline - now), 1024), 1 << 22))
 
     def start_heuristic(self, xy: np.ndarray, yaw: float, cell: tuple[int, int]) -> float:
         """Unweighted ``h`` of the start pose (cell units x cost), as the kernel computes it."""
@@ -796,11 +897,9 @@ def _world_path(
 
 
 # ---------------------------------------------------------------------------- helpers
-def _vehicle(vehicle: Vehicle | None) -> Vehicle:
-    veh = Vehicle() if vehicle is None else vehicle
-    if not isinstance(veh, Vehicle):
-        raise InvalidParameter(f"vehicle: must be a Vehicle, got {type(veh).__name__}")
-    return veh
+def _vehicle(vehicle: Vehicle | str | None) -> Vehicle:
+    veh = as_vehicle(vehicle)  # a preset's name, or InvalidParameter naming the type
+    return Vehicle() if veh is None else veh
 
 
 def _pose_text(x: float, y: float, yaw: float) -> str:
@@ -859,8 +958,9 @@ def plan_hybrid_astar(
         Start yaw, radians (CCW from +x).
     goal_heading : float or None
         Goal yaw, radians; ``None`` for any heading (see ``goal_heading_mode``).
-    vehicle : Vehicle, optional
-        Body and steering (default ``Vehicle()``, the report's quad bike).
+    vehicle : Vehicle or str, optional
+        Body and steering (default ``Vehicle()``, the report's quad bike); a string names a
+        preset (``"car"``).
 
     Returns
     -------
@@ -873,27 +973,39 @@ def plan_hybrid_astar(
         primitives plus shot; ``path.length`` is that of the sampled polyline, a little shorter),
         ``shots_tried``, ``heuristic_expansions``, ``turn_radius_m`` (the turning radius
         planned with: the vehicle's, or half of ``chord_cells`` where the cells are too coarse
-        for it) and, on TIMEOUT, ``limit``.
+        for it), ``goal_tolerance_m`` (a path that reaches the goal ends within it) and, on
+        TIMEOUT, ``limit`` (with ``setup_s`` when the time ran out before the search began:
+        the tables of a new vehicle or map, or the lazy backward search up to the start,
+        which runs in chunks against ``max_time_s`` and is kept for the next query).
 
     Raises
     ------
     StartBlocked, GoalBlocked
-        The vehicle's footprint at the start (goal) pose overlaps a lethal cell or leaves the map.
+        The start (goal) point lies in a lethal cell (every method's message), or the
+        vehicle's footprint at the start (goal) pose overlaps a lethal cell or leaves the map;
+        the points first, then the bodies, so a lethal goal is named as such whatever the
+        start. The bodies are tested exactly before any table is built.
     OutOfBounds
         Start or goal off the map.
     InvalidParameter
         Bad options or vehicle, ``goal_heading_mode="fixed"`` (or ``"either"``) without a goal
-        heading, or a body more than ``MAX_BODY_CELLS`` (128) cells long or wide on this map
-        (:func:`~terrapath.motion.primitives.check_body_cells`; checked before any table).
+        heading, a body more than ``MAX_BODY_CELLS`` (128) cells long or wide on this map
+        (:func:`~terrapath.motion.primitives.check_body_cells`), or primitives or a footprint
+        table larger than ``max_table_mib`` (both checked before any table is built).
     """
     q = Query.begin("hybrid-astar", grid, options, HybridAStarOptions)
     opts = q.options
     veh = _fit_vehicle(grid, _vehicle(vehicle), opts)  # before any table: the body in cells
     q.stats["turn_radius_m"] = veh.min_turn_radius
-    # 1. endpoints, tables, and the body at the start and goal poses
+    # 1. endpoints (the points, then the exact body), tables, and the body on the tables
     p = _poses(grid, start, goal, heading, goal_heading, opts.goal_heading_mode)
+    snap_endpoints(grid, p.start, p.goal)  # a lethal point: every method's message
+    _check_body_exact(grid, veh, p, opts.n_headings)
     prims, fps, radius_cells = _tables(grid, veh, opts)
     _check_body(grid, veh, fps, p, opts.n_headings)
+    tol_m = float(grid.cells_to_metres(_goal_tolerance_cells(grid, opts, prims, veh)))
+    q.stats["goal_tolerance_m"] = tol_m
+    q.expect_endpoints(p.start, p.goal, tol_m)
     # 2. the kernel's parameters and the source of the heuristic's grid term
     rot = _rotate(prims, p.yaw, opts.n_headings)
     ws = workspace(grid)
@@ -903,7 +1015,7 @@ def plan_hybrid_astar(
         term = _time_grid_term(grid, opts, p, ws, terrain)
     else:
         term = _grid_term(grid, opts, p, ws)
-    fp, ip = _kernel_params(grid, opts, p, prims, rot, radius_cells, ws, term)
+    fp, ip = _kernel_params(grid, opts, p, prims, rot, radius_cells, ws, term, veh)
     terr = None
     if terrain is not None:
         terr = _terrain_inputs(grid, prims, rot, terrain, radius_cells)
@@ -923,7 +1035,6 @@ def plan_hybrid_astar(
     # 3. seed the start node (an infinite heuristic proves the goal unreachable)
     search = _Search(grid, prims, rot, fps, fp, ip, term, ws, terr=terr)
     s_c = grid.world_to_grid(p.start)
-    h0 = search.start_heuristic(s_c, p.yaw, p.start_cell)
     q.stats.update(
         motion_model=opts.motion_model,
         goal_heading_mode=p.mode,
@@ -931,6 +1042,18 @@ def plan_hybrid_astar(
         heuristic_weight=opts.heuristic_weight,
         obstacle_heuristic=opts.obstacle_heuristic,
     )
+    # The set-up counts against max_time_s: the tables and fields of a new map, and the lazy
+    # backward search up to the start (the one lookup that may cross the whole map) in chunks.
+    deadline = None if opts.max_time_s is None else q.t0 + opts.max_time_s
+    if not search.warm_start(p.start_cell, deadline):
+        search.finish()  # keep the backward search's progress for the next query
+        return q.timeout(
+            0,
+            "max_time_s",
+            setup_s=q.elapsed_s(),
+            heuristic_expansions=int(term.backward.bstate[K.B_EXP]),
+        )
+    h0 = search.start_heuristic(s_c, p.yaw, p.start_cell)
     if math.isinf(h0):
         search.finish()
         q.stats["expansions"] = 0

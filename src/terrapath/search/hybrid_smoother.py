@@ -78,10 +78,15 @@ class HybridSmootherOptions:
 
 @lru_cache(maxsize=16)
 def footprints_for(
-    vehicle: Vehicle, resolution_m: float, n_headings: int = 72
+    vehicle: Vehicle, resolution_m: float, n_headings: int = 72, *, max_bytes: int | None = None
 ) -> OrientedFootprints:
-    """The (cached) oriented-footprint table of ``vehicle`` on ``resolution_m`` cells."""
-    return oriented_footprints(vehicle, resolution_m, n_headings)
+    """The (cached) oriented-footprint table of ``vehicle`` on ``resolution_m`` cells.
+
+    ``max_bytes`` is :func:`~terrapath.motion.primitives.oriented_footprints`' size limit
+    (checked before the table is built). The cache returns read-only tables, so threads share
+    them.
+    """
+    return oriented_footprints(vehicle, resolution_m, n_headings, max_bytes=max_bytes)
 
 
 def split_at_cusps(direction: np.ndarray) -> list[tuple[int, int]]:

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 from ..config import options_from
 from ..errors import InvalidParameter
 from ..maps.grid import GridMap
+from ..motion.vehicle import as_vehicle
 from ..types import PointLike
 from .registry import (
     BODY_CHECKING_METHODS,
@@ -57,6 +58,7 @@ def plan(
     options: Any = None,
     objective: str = "cost",
     speed: SpeedModel | None = None,
+    inflate_m: float | None = None,
     **kwargs: Any,
 ) -> PlanResult:
     """Plan a path from ``start`` to ``goal`` (world metres) on ``grid``.
@@ -72,9 +74,21 @@ def plan(
         Start yaw in radians (CCW from +x); used by car-like methods.
     goal_heading : float or None
         Goal yaw in radians, or ``None`` for any.
-    vehicle : Vehicle or None
+    vehicle : Vehicle, str or None
         Used by car-like methods, and for the pitch and roll limits on a map with an
-        ``elevation`` layer (default: the reference quad bike).
+        ``elevation`` layer (default: the reference quad bike); a string names a preset
+        (:func:`~terrapath.motion.presets.vehicle_preset`: ``"car"``, ``"quad-bike"``...). A
+        method that plans for a point (every method but ``hybrid-astar``, which checks the
+        whole footprint) plans on the map inflated by the vehicle's inscribed radius when a
+        vehicle is given, as :func:`plan_scenario` does (see ``inflate_m``).
+    inflate_m : float or None
+        The radius (metres, >= 0) ``grid`` is inflated by (:meth:`GridMap.inflate`) before
+        planning, for every method; ``0`` plans on ``grid`` as given (a map inflated
+        elsewhere, as the drive's planning map). ``None`` (default): for a point-body method
+        given a vehicle, its inscribed radius, less what ``grid`` already records of
+        inflation (a map from :meth:`GridMap.inflate` / :meth:`GridMap.inflate_for`, as
+        :func:`plan_scenario` passes, is not inflated again); else none. Cost and drive time
+        stay those of ``grid`` (inflation only marks cells lethal).
     objective : {"cost", "time"}
         ``"cost"`` (default) minimises the line integral of cell cost; ``"time"`` the drive
         time of the method's time model (``speed``, the vehicle's limits). On a map with an
@@ -93,9 +107,11 @@ def plan(
     Raises
     ------
     InvalidParameter
-        Unknown method, unknown or out-of-range option.
+        Unknown method, unknown or out-of-range option, a vehicle that is neither a
+        :class:`Vehicle` nor a preset's name.
     OutOfBounds, StartBlocked, GoalBlocked
-        Start or goal off the map or in a lethal cell.
+        Start or goal off the map or in a lethal cell (of the inflated map, for a point-body
+        method given a vehicle: the message says by how much it was inflated).
 
     Examples
     --------
@@ -110,6 +126,10 @@ def plan(
     record = get_method(method)
     fn, opt_cls = record.load()
     opts = options_from(opt_cls, options, f"plan(method={method!r})", **kwargs)
+    vehicle = as_vehicle(vehicle)
+    source = grid
+    if inflate_m is not None or not record.checks_body:
+        grid = _inflated_for_body(grid, None if record.checks_body else vehicle, inflate_m)
     try:
         h = float(heading)
     except (TypeError, ValueError):
@@ -131,7 +151,7 @@ def plan(
     field = terrain_field(grid, vehicle, speed, objective)
     if field is None:
         res = fn(grid, start, goal, opts, heading=h, goal_heading=gh, vehicle=vehicle)
-        return with_drive_time(res, grid, vehicle, speed)
+        return with_drive_time(res, source, vehicle, speed)
     if not record.terrain:
         why = "the time objective" if field.objective == "time" else "a map with an elevation layer"
         have = [m for m in available_methods() if get_method(m).terrain]
@@ -140,7 +160,25 @@ def plan(
             f"methods that can: {', '.join(have) or 'none yet'}"
         )
     res = fn(grid, start, goal, opts, heading=h, goal_heading=gh, vehicle=vehicle, terrain=field)
-    return with_drive_time(res, grid, vehicle, speed)
+    return with_drive_time(res, source, vehicle, speed)
+
+
+def _inflated_for_body(grid: GridMap, vehicle: Vehicle | None, inflate_m: float | None) -> GridMap:
+    """The map a point-body method plans on: ``grid`` inflated for the body (``plan``'s
+    ``inflate_m``; :meth:`GridMap.inflate` keeps the result, so a map planned again hits)."""
+    from ..config import check_range
+    from ..maps.endpoints import inflation_source
+
+    if inflate_m is not None:
+        r = check_range("inflate_m", inflate_m, 0.0)
+        return grid if r == 0.0 else grid.inflate(r)
+    if vehicle is None:
+        return grid
+    done = sum(inflation_source(grid)[1])
+    need = vehicle.inscribed_radius_m
+    if done >= need * (1.0 - 1e-9):
+        return grid
+    return grid.inflate(need - done) if done > 0.0 else grid.inflate_for(vehicle)
 
 
 def with_drive_time(
@@ -206,5 +244,6 @@ def plan_scenario(
         vehicle=scenario.vehicle,
         objective=objective,
         speed=speed,
+        inflate_m=0.0,  # inflated above (or not at all, for a body-checking method)
         options=opts,  # a mapping: a key that is no option of the method is named in the error
     )

@@ -70,7 +70,9 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -92,9 +94,14 @@ from .._core.protocol import (
     new_state,
 )
 from .._core.steering_lattice import (
+    _SQRT1_2,
+    _goal_cells,
+    centre_values,
+    corner_run,
+    corner_seed,
+    corner_weights,
     extract_lattice_path,
     lattice_heuristic_at,
-    lattice_heuristic_fields,
     lattice_search,
     turn_bound,
 )
@@ -109,6 +116,7 @@ from ..config import (
 )
 from ..errors import InvalidMap, InvalidParameter
 from ..maps.grid import GridMap
+from ..motion.vehicle import as_vehicle
 from ..path.metrics import path_cost
 from ..path.path import Path
 from ..types import PointLike, PointsLike
@@ -209,7 +217,11 @@ class SteeringLatticeOptions:
         lattice headings in one bin share its bucket).
     goal_tolerance_cells : float, default 0.5
         The last step must land within this distance (cells, > 0) of the goal. Reaching it needs
-        lattice points that close: ``delta >= 2`` always has them.
+        lattice points that close: ``delta >= 2`` always has them. The path ends at that
+        landing point, not on the goal itself (a final step onto the goal would break the
+        steering limit): ``stats["goal_tolerance_m"]`` is this tolerance in metres and
+        ``stats["goal_distance_m"]`` how far from the goal the path ends (0.5 m typical on
+        1 m cells). Lower it (with a larger ``delta``) for a closer end.
     goal_heading_tolerance_deg : float, default 10.0
         When ``goal_heading`` is given, the heading of the last step must be within this many
         degrees of it ([0, 180]). Neighbouring lattice headings are up to ``atan(1 / delta)``
@@ -370,24 +382,110 @@ def _workspace(grid: GridMap, nbins: int) -> _Workspace:
 _EMPTY2 = np.zeros((1, 1))
 
 
-def _new_fields(
-    grid: GridMap, gx: float, gy: float, goal_tol: float
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    fields = lattice_heuristic_fields(grid.cost, gx, gy, goal_tol)
-    for f in fields:
-        f.flags.writeable = False
-    return fields
+Fields = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
-#: The bound's fields by (map, goal in cells, goal tolerance), most recently used first.
+class _FieldJob:
+    """:func:`~terrapath._core.steering_lattice.lattice_heuristic_fields`, resumable: its two
+    corner Dijkstra searches run in chunks of heap pops between clock checks (the same values)."""
+
+    def __init__(self, cost: np.ndarray, gx: float, gy: float, goal_tol: float) -> None:
+        self.cost = np.ascontiguousarray(cost, dtype=np.float64)
+        self.seed = _goal_cells(self.cost, gx, gy, goal_tol)
+        self.corners: list[np.ndarray] = []  # finished potentials: A, then B's corners
+        self._begin(_SQRT1_2, 0.0)
+
+    def _begin(self, side: float, diag: float) -> None:
+        ny, nx = self.cost.shape
+        self.W, n = nx + 1, (nx + 1) * (ny + 1)
+        self.weights = corner_weights(self.cost, side, diag)
+        self.diag = diag > 0.0
+        self.dist = np.full(n, np.inf)
+        keys, ties, items = heap_new(n + 64)
+        self.size = int(corner_seed(self.seed, self.dist, keys, ties, items))
+        self.heap = (keys, ties, items)
+
+    def run(self, deadline: float | None) -> bool:
+        """Advance until done (True) or ``deadline`` (a ``perf_counter`` time) passes (False)."""
+        chunk = 1 << 15
+        while len(self.corners) < 2:
+            tk = time.perf_counter()
+            size, *heap = corner_run(
+                *self.weights, self.diag, self.W, self.dist, *self.heap, self.size,
+                1 << 62 if deadline is None else chunk,
+            )  # fmt: skip
+            self.size, self.heap = int(size), (heap[0], heap[1], heap[2])
+            if self.size == 0:
+                ny, nx = self.cost.shape
+                self.corners.append(self.dist.reshape(ny + 1, nx + 1))
+                if len(self.corners) == 1:
+                    self._begin(1.0, 1.0)
+                continue
+            if deadline is not None:
+                now = time.perf_counter()
+                if now >= deadline:
+                    return False
+                rate = chunk / max(now - tk, 1e-6)
+                chunk = int(min(max(0.5 * rate * (deadline - now), 1024), 1 << 24))
+        return True
+
+    def fields(self) -> Fields:
+        a, bc = self.corners
+        out = (a, bc, centre_values(self.cost, self.seed, bc))
+        for f in out:
+            f.flags.writeable = False
+        return out
+
+
+class _BoundEntry:
+    """The cost-to-go bound of one (map, goal, tolerance): shared by every thread, computed
+    once, under a lock, in chunks that a query's deadline can stop (the next query resumes).
+
+    ``cost`` is a function returning the cost per cell unit the bound is over (the map's
+    cost, or the least pace per cell for the time objective), called when work begins.
+    """
+
+    def __init__(
+        self, cost: Callable[[], np.ndarray], gx: float, gy: float, tol: float, ready: Any = None
+    ) -> None:
+        self._cost, self._goal = cost, (gx, gy, tol)
+        self._lock = threading.Lock()
+        self._job: _FieldJob | None = None
+        self.value: Fields | None = ready
+
+    def get(self, deadline: float | None = None) -> Fields | None:
+        """The fields, or None when ``deadline`` passed before they were done."""
+        if self.value is not None:
+            return self.value
+        wait = -1.0 if deadline is None else max(deadline - time.perf_counter(), 0.0)
+        if not self._lock.acquire(timeout=wait):
+            return None  # another thread is computing them and the time is up
+        try:
+            if self.value is None:
+                if self._job is None:
+                    self._job = _FieldJob(self._cost(), *self._goal)
+                if not self._job.run(deadline):
+                    return None
+                self.value, self._job = self._job.fields(), None
+            return self.value
+        finally:
+            self._lock.release()
+
+
+def _new_fields(grid: GridMap, gx: float, gy: float, goal_tol: float) -> _BoundEntry:
+    return _BoundEntry(lambda: grid.cost, gx, gy, goal_tol)
+
+
+#: The bound's fields by (map, goal in cells, goal tolerance), most recently used first: entries
+#: shared by every thread (each computes under its own lock; complete fields are read-only).
 _FIELDS = WorkspaceCache(_new_fields, size=4)
 
 
-def _bound_fields(
-    grid: GridMap, gx: float, gy: float, goal_tol: float
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _bound_fields(grid: GridMap, gx: float, gy: float, goal_tol: float) -> Fields:
     """The vertex values of the cost-to-go bound for one (map, goal, tolerance), cached."""
-    fields: tuple[np.ndarray, np.ndarray, np.ndarray] = _FIELDS.get(grid, gx, gy, goal_tol)
+    entry: _BoundEntry = _FIELDS.get(grid, gx, gy, goal_tol)
+    fields = entry.get()
+    assert fields is not None  # no deadline
     return fields
 
 
@@ -407,7 +505,8 @@ def remember_bound_fields(
     map the next search plans on.
     """
     gx, gy = (float(v) for v in goal_cells)
-    _FIELDS.put(grid, (gx, gy, float(goal_tolerance_cells)), fields)
+    tol = float(goal_tolerance_cells)
+    _FIELDS.put(grid, (gx, gy, tol), _BoundEntry(lambda: grid.cost, gx, gy, tol, ready=fields))
 
 
 def lattice_cost_to_go_bound(
@@ -591,16 +690,16 @@ def _terrain_lattice(
 
 def _new_time_fields(
     grid: GridMap, gx: float, gy: float, goal_tol: float, vehicle: Any, speed: Any
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    from .heuristics import min_pace
-    from .terrain_field import terrain_field
+) -> _BoundEntry:
+    def pace() -> np.ndarray:
+        from .heuristics import min_pace
+        from .terrain_field import terrain_field
 
-    field = terrain_field(grid, vehicle, speed, "time")
-    assert field is not None
-    fields = lattice_heuristic_fields(min_pace(field), gx, gy, goal_tol)
-    for f in fields:
-        f.flags.writeable = False
-    return fields
+        field = terrain_field(grid, vehicle, speed, "time")
+        assert field is not None
+        return min_pace(field)
+
+    return _BoundEntry(pace, gx, gy, goal_tol)
 
 
 #: The time objective's bound fields (over the least pace per cell, seconds), by (map, goal,
@@ -628,9 +727,11 @@ def bound_fields(
     Theta*'s ``heuristic="cost-to-go"`` reads them at the corners.
     """
     if terrain is not None and terrain.objective == "time":
-        out: tuple[np.ndarray, np.ndarray, np.ndarray] = _TIME_FIELDS.get(
+        entry: _BoundEntry = _TIME_FIELDS.get(
             grid, gx, gy, goal_tol, terrain.vehicle, terrain.speed
         )
+        out = entry.get()
+        assert out is not None  # no deadline
         return out
     return _bound_fields(grid, gx, gy, goal_tol)
 
@@ -686,8 +787,18 @@ class _Search:
         self.state = np.zeros(N_STATE_LATTICE, dtype=np.int64)  # set by seed()
         self.fstate = np.full(N_FSTATE_LATTICE, np.inf)
 
-    def seed(self, start_goal_m: float, start_yaw: float, stats: dict[str, Any]) -> None:
-        """Open the start's bucket with key ``w h`` (``stats`` gets the heuristic's figures)."""
+    def seed(
+        self,
+        start_goal_m: float,
+        start_yaw: float,
+        stats: dict[str, Any],
+        deadline: float | None = None,
+    ) -> bool:
+        """Open the start's bucket with key ``w h`` (``stats`` gets the heuristic's figures).
+
+        False when ``deadline`` (a ``perf_counter`` time) passed before the cost-to-go fields
+        were ready (their progress is kept for the next query): nothing is opened then.
+        """
         grid, lat, ws = self.grid, self.lat, self.ws
         ny, nx = grid.shape
         cx = min(max(math.floor(self.sx), 0), nx - 1)
@@ -704,12 +815,16 @@ class _Search:
             tf = time.perf_counter()
             if self.terr is not None and self.terr.time:
                 f = self.terr.field
-                self.fields = _TIME_FIELDS.get(
+                entry: _BoundEntry = _TIME_FIELDS.get(
                     grid, self.gx, self.gy, self.goal_tol, f.vehicle, f.speed
                 )
             else:
-                self.fields = _bound_fields(grid, self.gx, self.gy, self.goal_tol)
+                entry = _FIELDS.get(grid, self.gx, self.gy, self.goal_tol)
+            fields = entry.get(deadline)
             stats["heuristic_field_s"] = time.perf_counter() - tf
+            if fields is None:
+                return False
+            self.fields = fields
             dx, dy = self.gx - self.sx, self.gy - self.sy
             hf = float(lattice_heuristic_at(*self.fields, self.sx, self.sy))
             hf += float(
@@ -720,6 +835,7 @@ class _Search:
         keys, ties, items = self.heap
         keys[0], ties[0], items[0] = h0, 0.0, b0
         self.state = new_state(1, b0, -1, -1)  # + goal parent bucket, goal direction
+        return True
 
     def expansions(self) -> int:
         """Expansions so far."""
@@ -839,9 +955,11 @@ def plan_steering_lattice(
     goal_heading : float or None
         Goal yaw, radians; when given the last step's heading must be within
         ``goal_heading_tolerance_deg`` of it. ``None``: any heading.
-    vehicle : Vehicle or None
+    vehicle : Vehicle, str or None
         Only used when ``max_heading_change_deg`` is ``None`` (the limit is then derived from its
-        minimum turning radius).
+        minimum turning radius); a string names a preset (``"car"``), anything else that is not
+        a :class:`~terrapath.Vehicle` raises ``InvalidParameter``. The body is not checked: the
+        map should be inflated for it (``tp.plan`` does so when given a vehicle).
     terrain : TerrainField or None
         Set by ``tp.plan`` on a map with an ``elevation`` layer or for ``objective="time"``:
         every piece of every step, in the cell it crosses, must keep the pitch and roll (of the
@@ -872,8 +990,11 @@ def plan_steering_lattice(
         ``n_directions``, ``n_heading_bins``, ``heuristic``, ``heuristic_weight``,
         ``suboptimality_bound`` (``w``: the objective is at most this x the optimum),
         ``heuristic_at_start`` and ``heuristic_field_s`` (cost-to-go only: the bound at the
-        start, cost x metres, and the seconds spent getting the cached fields), ``goal_distance_m``,
-        ``goal_heading_error_deg`` (when a goal heading is given) and on ``TIMEOUT`` ``limit``.
+        start, cost x metres, and the seconds spent getting the cached fields), ``goal_distance_m``
+        (at most ``goal_tolerance_m``, the tolerance in metres), ``goal_heading_error_deg``
+        (when a goal heading is given) and on ``TIMEOUT`` ``limit`` (and ``setup_s`` when the
+        limit struck while the cost-to-go fields of a new map and goal were being computed:
+        they are computed in chunks against ``max_time_s`` and kept for the next query).
 
     Raises
     ------
@@ -884,9 +1005,12 @@ def plan_steering_lattice(
     """
     q = Query.begin("steering-lattice", grid, options, SteeringLatticeOptions)
     opts = q.options
+    vehicle = as_vehicle(vehicle)  # a preset's name, or InvalidParameter naming the type
     # 1. endpoints (not snapped) and the query's successor tables
     snap_endpoints(grid, start, goal)  # validates both (OutOfBounds, StartBlocked, GoalBlocked)
     s_xy, g_xy = check_point(start, "start"), check_point(goal, "goal")
+    tol_m = float(grid.cells_to_metres(opts.goal_tolerance_cells))
+    q.expect_endpoints(s_xy, g_xy, tol_m)
     start_yaw = float(_wrap(heading))
     lat = _lattice(grid, opts, vehicle, start_yaw, goal_heading)
     terr = None
@@ -906,6 +1030,7 @@ def plan_steering_lattice(
         heuristic=opts.heuristic,
         suboptimality_bound=w,
         turn_penalty_per_rad=opts.turn_penalty_per_rad,
+        goal_tolerance_m=tol_m,
     )
     status = Status.EXACT if w == 1.0 else Status.APPROXIMATE
     start_goal_m = math.hypot(s_xy[0] - g_xy[0], s_xy[1] - g_xy[1])
@@ -920,7 +1045,12 @@ def plan_steering_lattice(
     sx, sy = (float(v) for v in grid.world_to_grid(s_xy))
     gx, gy = (float(v) for v in grid.world_to_grid(g_xy))
     search = _Search(grid, opts, lat, (sx, sy), (gx, gy), terr)
-    search.seed(start_goal_m, start_yaw, q.stats)
+    # The set-up counts against max_time_s: the cost-to-go fields of a new (map, goal) are
+    # computed in chunks between clock checks (and kept, done or not, for the next query).
+    deadline = None if opts.max_time_s is None else q.t0 + opts.max_time_s
+    if not search.seed(start_goal_m, start_yaw, q.stats, deadline):
+        search.finish()
+        return q.timeout(0, "max_time_s", setup_s=q.elapsed_s())
     limit = run_chunked(
         search.step, search.expansions, opts.max_expansions, opts.max_time_s, q.t0, min_chunk=256
     )
