@@ -231,3 +231,45 @@ def test_a_back_up_stops_before_a_tracked_obstacle_behind():
 
     assert not monitor(17.5).backing_clear(2.0, pose, v)
     assert monitor(-20.0).backing_clear(2.0, pose, v)
+
+
+def test_no_back_up_into_the_grown_disc_of_an_obstacle_seen_beside():
+    """An animal last seen beside the standing vehicle, out of view since: its predicted disc
+    grows, and backing up would move the body onto ground the disc covers. Neither the evasion
+    nor a back-up under way goes on, though backing up moves the body away from the disc's
+    centre (the two collisions of issue 13's heavy roulette, seeds 61 and 85)."""
+    from terrapath.drive.options import DriveOptions
+    from terrapath.drive.sensor import Detection, rear_strip_gap
+    from terrapath.drive.simulator import _MovingObstacleMonitor
+
+    v = Vehicle()
+    pose = (20.0, 10.0, 0.0)  # facing east; backing up goes west
+    m = _MovingObstacleMonitor(DriveOptions(), v.decel_mps2, 2.235, 1.055, 0.37, 1.0)
+    for k in range(21):  # seen for 2 s standing at the vehicle's front-left corner
+        m.observe(0.1 * k, [Detection((20.8, 11.2), 0.7)])
+    t = 5.0  # 3 s out of view: the disc has grown past the vehicle's back
+    disc = m.tracker.discs_at(t, t)
+    assert float(rear_strip_gap(pose, v, 0.5, disc).min()) < 0.0
+    assert not m.should_back_away(t, pose, v)
+    assert not m.backing_clear(t, pose, v)
+    # seen until now, crossing the vehicle's nose: backing out of its way is fine
+    m = _MovingObstacleMonitor(DriveOptions(), v.decel_mps2, 2.235, 1.055, 0.37, 1.0)
+    for k in range(21):  # walking south at 0.5 m/s, 1.4 m north of the front edge at t = 2 s
+        m.observe(0.1 * k, [Detection((21.6, 13.5 - 0.05 * k), 1.0)])
+    assert m.backing_clear(2.0, pose, v)
+    assert m.should_back_away(2.0, pose, v)
+
+
+def test_rear_strip_gap_is_the_ground_behind_the_body():
+    from terrapath.drive.sensor import rear_strip_gap
+
+    car = Vehicle(length_m=2.0, width_m=1.0, wheelbase_m=1.0, rear_overhang_m=0.5)
+    discs = np.array([[-3.0, 0.0, 0.5], [1.0, 0.0, 0.2], [-1.0, 2.0, 0.5]])
+    # behind: 1 m strip from x = -1.5 to -0.5; the disc at -3 is 1.5 - 0.5 = 1.0 beyond it;
+    # the one on the body itself is 1.3 ahead of the strip; the one beside, 1.5 - 0.5 across
+    assert rear_strip_gap((0.0, 0.0, 0.0), car, 1.0, discs).tolist() == pytest.approx(
+        [1.0, 1.3, 1.0]
+    )
+    # facing west the strip lies east of the body (x 0.5 to 1.5): 3.5 - 0.5 from the first disc
+    assert rear_strip_gap((0.0, 0.0, math.pi), car, 1.0, discs)[0] == pytest.approx(3.0)
+    assert rear_strip_gap((0.0, 0.0, 0.0), car, 1.0, np.zeros((0, 3)))[0] == math.inf

@@ -252,7 +252,7 @@ class SpeedOptions:
     The terrain fields are the speed model's (:attr:`model` builds it; ``nominal_mps`` is its
     ``top_speed_mps``): speed on terrain of cost ``c`` (the scenario's terrain cost before
     obstacle fields) is ``nominal x min(1, reference_cost / c)``, floored at
-    ``min_speed_mps``, unless ``speed_by_cost`` lists that cost (per terrain class: with class
+    ``min_speed_mps`` (by default a fixed fraction of the top speed), unless ``speed_by_cost`` lists that cost (per terrain class: with class
     terrain every class has one cost, e.g. ``{5: 2.235, 10: 1.8, 15: 1.2}`` for tarmac, grass,
     gravel) or ``speed_by_class`` the cell's ``terrain_class``; on a map with elevation the
     pitch and roll of the pose scale it (``uphill_slowdown`` / ``downhill_slowdown``).
@@ -267,8 +267,10 @@ class SpeedOptions:
         Cruise speed; ``None``: the vehicle's ``speed_mps`` (the report: 5 mph = 2.235 m/s).
     reference_cost : float or None, default 2.0
         Terrain cost up to which the nominal speed holds; ``None`` disables the terrain limit.
-    min_speed_mps : float, default 0.3
-        Floor of the terrain limit (> 0).
+    min_speed_mps : float or None, default None
+        Floor of the terrain limit and of the approach to the goal (> 0), m/s; ``None``:
+        ``motion.speed.MIN_SPEED_FRACTION`` of the top speed (0.3 m/s for the quad bike's
+        2.235 m/s, 0.03 m/s for a TurtleBot3 Burger's 0.22), so it scales with the vehicle.
     speed_by_cost : mapping or None
         Terrain cost -> speed (m/s) for class terrain (overrides the formula where it matches).
     speed_by_class : mapping or None
@@ -283,7 +285,7 @@ class SpeedOptions:
 
     nominal_mps: float | None = option(None, gt=0)
     reference_cost: float | None = option(2.0, gt=0, optional=True)
-    min_speed_mps: float = option(0.3, gt=0)
+    min_speed_mps: float | None = option(None, gt=0)
     speed_by_cost: Mapping[float, float] | None = option(None, kind=object, label="mapping")
     speed_by_class: Mapping[int, float] | None = option(None, kind=object, label="mapping")
     uphill_slowdown: float = option(0.5, ge=0.0, lt=1.0)
@@ -343,6 +345,7 @@ class SpeedOptions:
         v = self.limits(vehicle)
         return dataclasses.replace(
             self,
+            min_speed_mps=self.model.min_speed(v),
             lateral_accel_mps2=v.lateral_accel_mps2,
             accel_mps2=v.accel_mps2,
             decel_mps2=v.decel_mps2,
@@ -393,6 +396,11 @@ class ReplanOptions:
         search may take half of it; a section search it stops falls back to a full re-plan of
         the same method from the vehicle's pose (logged as a fallback of kind ``budget``).
         ``None``: no budget.
+    inflate_m : float or None, default None
+        Replaces the vehicle's part of the planning map's inflation radius (its inscribed radius
+        for point-robot planners, 0 for car-like ones) by this radius in metres for every
+        method, as ``plan_scenario(inflate_m=...)`` does; ``safety_margin_m`` is still added
+        (``terrapath drive --inflate``). ``None``: the vehicle's.
     """
 
     buffer_nodes: int = option(5, ge=0)
@@ -403,6 +411,7 @@ class ReplanOptions:
     kinematic_start: bool = option(True)
     max_tries: int = option(3, ge=1, le=50)
     max_time_s: float | None = option(0.5, gt=0.0, optional=True, unit="s")
+    inflate_m: float | None = option(None, ge=0.0, unit="m")
 
     def __post_init__(self) -> None:
         validate_options(self)

@@ -177,7 +177,7 @@ class PlanningMap:
         cost, known = snapshot
         if start_xy is not None:
             cost = cost.copy()
-            self._restore(cost, self.disc(tuple(start_xy)), known)
+            self._restore(cost, self.disc((float(start_xy[0]), float(start_xy[1]))), known)
             if start_yaw is not None and turn_radius_m > 0.0:
                 cells = self.kinematic_mask(start_xy, start_yaw, turn_radius_m)
                 cost[cells[:, 1], cells[:, 0]] = np.inf
@@ -416,6 +416,7 @@ class _Base:
                 heading=heading,
                 goal_heading=goal_heading,
                 vehicle=self.scenario.vehicle,
+                inflate_m=0.0,  # the planning map is inflated already (PlanningMap)
                 **opts,
             )
         except GoalBlocked as exc:

@@ -43,6 +43,9 @@ class SafetyMonitor:
         Footprint tables with ``collides(grid, pose)`` (the collision monitor's checks).
     event : callable
         ``event(kind, **data)``: logs an event of the session.
+    slow_mps : float, default 0.3
+        Below this speed (m/s) the vehicle counts as stopped for a back-up: the speed
+        limiter's floor, which scales with the vehicle (0.3 m/s for the quad bike).
     """
 
     def __init__(
@@ -53,8 +56,10 @@ class SafetyMonitor:
         tracker: Tracker,
         footprints: Any,
         event: Callable[..., None],
+        slow_mps: float = 0.3,
     ) -> None:
         self.opts = opts
+        self.slow_mps = float(slow_mps)
         self.grid = grid
         self.res = grid.resolution
         self.vehicle = vehicle
@@ -118,13 +123,18 @@ class SafetyMonitor:
         known_grid = self._known(known)
         done = 0.0
         step = 0.25 * self.res
-        # Roll forward at >= 0.5 m/s, or the cruise speed of a slower vehicle (a faster roll-out
-        # than it can drive would stretch the regulated look-ahead and cut its corners).
-        v = max(v, min(0.5, self.tracker.nominal_mps))
+        # The steering now holds for the step ahead (the vehicle is commanded once per dt_s):
+        # the roll-out steers anew only past it, so a long step is predicted as it will drive.
+        committed = v * o.dt_s
+        # Roll forward at >= 0.5 m/s, or the speed at which the regulated look-ahead reaches its
+        # floor if that is slower (a small robot's: a faster roll-out than it drives would
+        # stretch the look-ahead and cut the corners that the vehicle itself keeps to).
+        v = max(v, min(0.5, self.tracker.floor_speed_mps))
         steer = 0.0
         k = 0
         while done < reach:
-            if k % 2 == 0:  # steer anew every half cell, check every quarter cell
+            if k == 0 or (k % 2 == 0 and done >= committed):
+                # steer anew every half cell (once the step is driven), check every quarter cell
                 cmd = self.tracker.command(pose, v, track, hint)
                 hint, steer = cmd.s_near, cmd.steer_rad
             pose = bicycle_step(pose, steer, step, self.vehicle.wheelbase_m)
@@ -223,9 +233,9 @@ class SafetyMonitor:
         return True
 
     def back_up_for_replan(self, v: float, idle: bool, pose: Sequence[float]) -> bool:
-        """Once stopped (``v`` below 0.3 m/s, no re-plan in flight: ``idle``), start the
+        """Once stopped (``v`` below :attr:`slow_mps`, no re-plan in flight: ``idle``), start the
         back-up :meth:`recover_from_pose` asked for."""
-        if self.recover_for is None or v >= 0.3 or not idle:
+        if self.recover_for is None or v >= self.slow_mps or not idle:
             return False
         self.recover_for = None
         self.back_up()

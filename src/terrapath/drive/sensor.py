@@ -59,6 +59,7 @@ __all__ = [
     "detections_from_cells",
     "moving_obstacles_of",
     "path_conflict",
+    "rear_strip_gap",
 ]
 
 
@@ -752,15 +753,50 @@ def body_disc_gap(pose: Sequence[float], vehicle: Vehicle, discs: np.ndarray) ->
     >>> body_disc_gap((0.0, 0.0, 0.0), car, np.array([[3.5, 0.0, 1.0], [0.0, 2.0, 0.5]])).tolist()
     [1.0, 1.0]
     """
+    assert vehicle.rear_overhang_m is not None
+    half_l = vehicle.length_m / 2.0
+    return _rect_disc_gap(pose, half_l - vehicle.rear_overhang_m, half_l, vehicle.width_m, discs)
+
+
+def rear_strip_gap(
+    pose: Sequence[float],
+    vehicle: Vehicle,
+    back_m: float,
+    discs: np.ndarray,
+    from_m: float = 0.0,
+) -> np.ndarray:
+    """Gap (metres) between each disc and the ground a straight back-up moves the body onto.
+
+    The strip is the body's width, behind the body's rear edge at ``pose``, from ``from_m`` to
+    ``back_m`` metres behind it: the ground the rear edge reaches between backing ``from_m``
+    and ``back_m`` (the body itself is already on the ground ahead of it).
+
+    Examples
+    --------
+    >>> from terrapath.motion.vehicle import Vehicle
+    >>> car = Vehicle(length_m=2.0, width_m=1.0, wheelbase_m=1.0, rear_overhang_m=0.5)
+    >>> rear_strip_gap((0.0, 0.0, 0.0), car, 1.0, np.array([[-3.0, 0.0, 0.5]])).tolist()
+    [1.0]
+    """
+    assert vehicle.rear_overhang_m is not None
+    a, b = max(float(from_m), 0.0), max(float(back_m), 0.0)
+    half = 0.5 * max(b - a, 0.0)
+    off = -vehicle.rear_overhang_m - a - half
+    return _rect_disc_gap(pose, off, half, vehicle.width_m, discs)
+
+
+def _rect_disc_gap(
+    pose: Sequence[float], off_m: float, half_l: float, width_m: float, discs: np.ndarray
+) -> np.ndarray:
+    """Gap from a rectangle ``2 half_l`` x ``width_m`` centred ``off_m`` ahead of the rear axle
+    at ``pose`` (along its heading) to each disc (negative: they overlap); ``[inf]`` without
+    discs."""
     if len(discs) == 0:
         return np.array([math.inf])
     x, y, yaw = (float(v) for v in pose)
-    assert vehicle.rear_overhang_m is not None
-    half_l = vehicle.length_m / 2.0
-    off = half_l - vehicle.rear_overhang_m  # body centre ahead of the rear axle
     c, s = math.cos(yaw), math.sin(yaw)
-    dx, dy = discs[:, 0] - (x + off * c), discs[:, 1] - (y + off * s)
+    dx, dy = discs[:, 0] - (x + off_m * c), discs[:, 1] - (y + off_m * s)
     lx, ly = np.abs(c * dx + s * dy), np.abs(-s * dx + c * dy)
     gx = np.maximum(lx - half_l, 0.0)
-    gy = np.maximum(ly - vehicle.width_m / 2.0, 0.0)
+    gy = np.maximum(ly - width_m / 2.0, 0.0)
     return np.hypot(gx, gy) - discs[:, 2]

@@ -450,7 +450,11 @@ class DriveSession:
         self.latency_model = opts.effective_latency_model
         method = replan.method or scenario.planner.method
         radius = replan.safety_margin_m + (
-            0.0 if get_method(method).checks_body else self.vehicle.inscribed_radius_m
+            replan.inflate_m
+            if replan.inflate_m is not None
+            else 0.0
+            if get_method(method).checks_body
+            else self.vehicle.inscribed_radius_m
         )
         self.planning = PlanningMap(self.grid, self.grid.cost, radius, scenario.goal)
         self.tracker = Tracker(self.vehicle, setup.tracker, self.nominal)
@@ -485,7 +489,13 @@ class DriveSession:
             self.tracker.options.proximity_m,
         )
         self.safety = SafetyMonitor(
-            opts, self.grid, self.vehicle, self.tracker, self.footprints, self.event
+            opts,
+            self.grid,
+            self.vehicle,
+            self.tracker,
+            self.footprints,
+            self.event,
+            slow_mps=self.speed.floor_mps,
         )
         self.scheduler = ReplanScheduler(
             self.replanner,
@@ -1064,7 +1074,7 @@ class DriveSession:
         if cap is not None:
             if (
                 cap <= 0.0
-                and self.v < 0.3
+                and self.v < self.speed.floor_mps
                 and self.pending is None
                 and self.moving.should_back_away(self.t, self.pose, self.vehicle)
             ):
@@ -1077,7 +1087,7 @@ class DriveSession:
                 target = min(target, cap)
         if self.emergency():
             # Held for a moving obstacle: wait for it to pass rather than back up.
-            if self.v < 0.3 and self.pending is None and cap is None:
+            if self.v < self.speed.floor_mps and self.pending is None and cap is None:
                 # Stopped and still unable to go on: back up straight, then re-plan (a recovery
                 # behaviour, like nav2's BackUp); give up after max_recoveries.
                 if sf.back_up_or_give_up(self.pose):

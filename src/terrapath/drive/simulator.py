@@ -23,8 +23,13 @@ real vehicle calls, whose stages the simulator calls each step. Each step:
    the moving obstacles seen are tracked and the speed is capped (down to a stop, or a backing
    away) so that the body keeps out of their predicted swept region
    (:class:`_MovingObstacleMonitor`);
-6. the body rectangle is checked exactly against the *true* map (known, hidden, roulette and
-   moving obstacles); a collision ends the drive (outcome ``collision``), except a moving
+6. the vehicle moves on the bicycle model, its speed changing at the commanded rate until it
+   reaches the target; the body rectangle is checked exactly against the *true* map (known,
+   hidden, roulette and moving obstacles) as a swept body: at the step's end and, when the
+   step moves the vehicle farther than ``sweep_m`` (half the body's smaller side, at most half
+   a cell), at poses that far apart along the way, from each of which the sensor also looks;
+   so no wall fits between two checked poses whatever ``dt_s``. A collision ends the drive
+   (outcome ``collision``, at the first checked pose that touches), except a moving
    obstacle walking into the vehicle -- one that would have touched the body had the vehicle
    not moved over the step, i.e. the vehicle standing or moving out of its way --, which is
    counted in ``DriveLog.collisions_caused_by_others`` while the vehicle holds still until it
@@ -79,6 +84,7 @@ from .sensor import (
     body_disc_gap,
     moving_obstacles_of,
     path_conflict,
+    rear_strip_gap,
 )
 from .tracker import TrackPath
 
@@ -218,32 +224,47 @@ class _MovingObstacleMonitor:
         ``predict_margin_s``, the body (the exact rectangle) is compared, instant by instant,
         with each obstacle's predicted disc then: yes when standing still lets an obstacle come
         within ``moving_clearance_m`` and backing up keeps a wider gap (backing up along the
-        obstacle's own way, for example, does not).
+        obstacle's own way, for example, does not), and the ground the body's rear edge backs
+        onto at each instant (:func:`~.sensor.rear_strip_gap`) keeps ``moving_clearance_m``
+        from every disc then: an obstacle last seen beside or behind the vehicle may be
+        anywhere in its grown disc, and backing into that region is driving into it blind.
         """
         if not self.tracker.tracks:
             return False
         o = self.opts
         t_back = o.recovery_backup_m / o.recovery_speed_mps
-        stay, back = math.inf, math.inf
+        stay, back, onto = math.inf, math.inf, math.inf
+        d_was = 0.0
         for tau in np.arange(0.0, t_back + o.predict_margin_s + 1e-9, 0.25):
             discs = self.tracker.discs_at(t, t + tau)
             d = min(tau, t_back) * o.recovery_speed_mps
             behind = bicycle_step(pose, 0.0, -d, vehicle.wheelbase_m) if d > 0 else pose
             stay = min(stay, float(body_disc_gap(pose, vehicle, discs).min()))
             back = min(back, float(body_disc_gap(behind, vehicle, discs).min()))
-        return stay < o.moving_clearance_m and back > stay + 0.1
+            if d > d_was:  # the ground the rear edge backs onto since the last instant
+                onto = min(onto, float(rear_strip_gap(pose, vehicle, d, discs, d_was).min()))
+                d_was = d
+        return stay < o.moving_clearance_m and back > stay + 0.1 and onto > o.moving_clearance_m
 
     def backing_clear(self, t: float, pose: tuple[float, float, float], vehicle: Vehicle) -> bool:
-        """Whether backing on is still safe: over the next second, the body backing up keeps
-        ``moving_clearance_m`` from every tracked obstacle's predicted disc, or keeps a wider
-        gap than standing would. Re-checked at every step of a back-up, since the sensor looks
-        forward and an obstacle the vehicle backs towards is tracked only by its prediction."""
+        """Whether backing on is still safe: over the next second, the ground the back-up
+        moves the body onto (:func:`~.sensor.rear_strip_gap`) keeps ``moving_clearance_m``
+        from every tracked obstacle's predicted disc, and the body backing up keeps that gap
+        too or a wider one than standing would. Re-checked at every step of a back-up, since
+        the sensor looks forward and an obstacle the vehicle backs towards is tracked only by
+        its prediction (a disc that grows while it is out of view)."""
         if not self.tracker.tracks:
             return True
         o = self.opts
+        d_was = 0.0
         for tau in (0.25, 0.5, 1.0):
             discs = self.tracker.discs_at(t, t + tau)
-            behind = bicycle_step(pose, 0.0, -tau * o.recovery_speed_mps, vehicle.wheelbase_m)
+            d = tau * o.recovery_speed_mps
+            onto = float(rear_strip_gap(pose, vehicle, d, discs, d_was).min())
+            d_was = d
+            if onto < o.moving_clearance_m:
+                return False
+            behind = bicycle_step(pose, 0.0, -d, vehicle.wheelbase_m)
             back = float(body_disc_gap(behind, vehicle, discs).min())
             if back < o.moving_clearance_m and back < float(
                 body_disc_gap(pose, vehicle, discs).min()
@@ -321,6 +342,12 @@ class _Drive:
             k: [] for k in ("t", "x", "y", "yaw", "v", "steer", "cte")
         }
         self._truth_version = -1
+        # The swept body: the vehicle moves at most this far between two collision checks, so
+        # that consecutive body rectangles overlap and no wall fits between them, whatever
+        # dt_s (half the body's smaller side, and at most half a cell).
+        self.sweep_m = 0.5 * min(self.vehicle.length_m, self.vehicle.width_m, self.res)
+        self._seen: list[tuple[np.ndarray, np.ndarray]] = []  # in view at the sub-poses
+        self._contact_from: tuple[float, float, float] | None = None
 
     def event(self, kind: str, **data: Any) -> None:
         """An event of the simulation, in the session's event list (one time line)."""
@@ -402,24 +429,52 @@ class _Drive:
                 self.event("roulette", center=list(ob.center), size_m=ob.size)
         ix, iy = self.sensor.visible_cells(self.pose)
         moving = w.moving_detections(ix, iy)
+        if self._seen:
+            # and what came into view on the way through the last step (the swept body's
+            # poses, :meth:`integrate`): a sensor that runs all the time misses no wall
+            seen = np.unique(
+                np.concatenate([jy * self.grid.nx + jx for jx, jy in (*self._seen, (ix, iy))])
+            )
+            self._seen = []
+            ix, iy = seen % self.grid.nx, seen // self.grid.nx
         cells, costs = w.sense(ix, iy)
         return moving, cells, costs
 
     # ------------------------------------------------------------------ motion
-    def integrate(self, duration: float, cmd: Command) -> None:
-        """Move the simulated vehicle for ``duration`` seconds under ``cmd``."""
+    def integrate(self, duration: float, cmd: Command) -> bool:
+        """Move the simulated vehicle for ``duration`` seconds under ``cmd``.
+
+        The motion is checked as a swept body: when the vehicle moves more than
+        :attr:`sweep_m` in the step, the body is checked against the true map at poses at most
+        that far apart along the way (the moving obstacles where they are then), and the
+        sensor looks from each of them. At the first contact, or at the first pose within the
+        goal tolerance, the vehicle stops there and this returns True (``self.t`` is then that
+        pose's time); else False, with the vehicle at the step's end pose.
+        """
         if duration <= 0.0:
-            return
+            return False
         s = self.session
         steer, target, decel = cmd.steer_rad, cmd.speed_mps, cmd.decel_mps2
+        wb = self.vehicle.wheelbase_m
+        start, t0 = self.pose, self.t
         if target < 0.0:
             # Recovery: reverse straight at constant low speed while the known map allows it.
             dist = min(-target * duration, s.recovery_left)
-            pose = bicycle_step(self.pose, 0.0, -dist, self.vehicle.wheelbase_m)
-            if dist <= 0.0 or s.reverse_blocked(pose):
+            n = self._n_sub(dist)
+            poses = [bicycle_step(start, 0.0, -dist * k / n, wb) for k in range(1, n + 1)]
+            if dist <= 0.0 or any(s.reverse_blocked(p) for p in poses):
                 s.recovery_left = 0.0
             else:
-                self.pose = pose
+                for k, pose in enumerate(poses[:-1], start=1):
+                    if self._stop_at(
+                        pose, t0 + dist * k / n / -target, poses[k - 2] if k > 1 else start
+                    ):
+                        d = dist * k / n
+                        self.distance += d
+                        s.recovery_left -= d
+                        self.v = target
+                        return True
+                self.pose = poses[-1]
                 self.distance += dist
                 s.recovery_left -= dist
                 self.v = -target if s.recovery_left > 1e-9 else 0.0
@@ -428,15 +483,61 @@ class _Drive:
                 self.v = 0.0
                 self._sync()
                 s.end_backup(self.pose)
-            return
-        dv = target - self.v
-        v1 = self.v + max(-decel * duration, min(s.speed.limits.accel_mps2 * duration, dv))
-        dist = 0.5 * (self.v + v1) * duration
+            return False
+        v0 = self.v
+        # The speed changes at the commanded rate (accel_mps2 up, decel down) until it reaches
+        # the target, then holds: a stop within a long step takes the braking distance.
+        dv = target - v0
+        rate = s.speed.limits.accel_mps2 if dv > 0.0 else decel
+        t_r = min(abs(dv) / rate, duration) if rate > 0.0 else duration
+        a = math.copysign(rate, dv) if dv != 0.0 else 0.0
+        v1 = v0 + a * t_r
+
+        def along(tau: float) -> float:  # distance driven tau seconds into the step
+            if tau <= t_r:
+                return v0 * tau + 0.5 * a * tau * tau
+            return v0 * t_r + 0.5 * a * t_r * t_r + v1 * (tau - t_r)
+
+        dist = along(duration)
         if dist > 0.0:
-            self.pose = bicycle_step(self.pose, steer, dist, self.vehicle.wheelbase_m)
+            n = self._n_sub(max(v0, v1) * duration)
+            prev = start
+            for k in range(1, n):
+                tau = duration * k / n
+                d = along(tau)
+                pose = bicycle_step(start, steer, d, wb)
+                if self._stop_at(pose, t0 + tau, prev):
+                    self.distance += d
+                    s.recovery.drove_forward(d)
+                    self.v = max(0.0, v0 + a * min(tau, t_r))
+                    return True
+                prev = pose
+            self.pose = bicycle_step(start, steer, dist, wb)
             self.distance += dist
             s.recovery.drove_forward(dist)
         self.v = max(0.0, v1)
+        return False
+
+    def _n_sub(self, dist: float) -> int:
+        """Pieces of a motion of ``dist`` metres that keep each within :attr:`sweep_m`."""
+        return max(1, math.ceil(dist / self.sweep_m - 1e-9))
+
+    def _stop_at(
+        self, pose: tuple[float, float, float], t: float, prev: tuple[float, float, float]
+    ) -> bool:
+        """A pose on the way through a step (see :meth:`integrate`): the sensor looks from it,
+        and True (the vehicle there, at time ``t``) when the body meets the true map or the
+        pose is within the goal tolerance; ``prev`` is the pose checked before it (the start
+        pose of :meth:`hit_by_other`)."""
+        self._seen.append(self.sensor.visible_cells(pose))
+        self.world.move_to(t)
+        saved, self.pose = self.pose, pose
+        if self.collides() or self.session.at_goal(pose):
+            self.t = t
+            self._contact_from = prev
+            return True
+        self.pose = saved
+        return False
 
     # ------------------------------------------------------------------ the loop
     def run(self, progress: Callable[[float], None] | None = None) -> DriveLog:
@@ -472,21 +573,26 @@ class _Drive:
                     self.record(0.0, cmd.cross_track_m)
                     return self.finish("unreachable", s.stuck)
                 self.record(cmd.steer_rad, cmd.cross_track_m)
+                self._contact_from = None
+                stopped = False  # at a contact or the goal on the way (the swept body)
                 if s.pending is not None:
                     ready = s.ready_at(self.t + remaining)
                     if ready is not None:
                         first_part = min(max(ready - self.t, 0.0), remaining)
-                        self.integrate(first_part, cmd)
-                        remaining -= first_part
-                        self.t += first_part
-                        self._sync()
-                        why = s.adopt_ready(max(ready, self.t))
-                        if why is not None:
-                            return self.finish("unreachable", why)
-                        cmd = self.command()
-                self.integrate(remaining, cmd)
-                self.t = (k + 1) * o.dt_s
-                self.world.move_to(self.t)
+                        stopped = self.integrate(first_part, cmd)
+                        if not stopped:
+                            remaining -= first_part
+                            self.t += first_part
+                            self._sync()
+                            why = s.adopt_ready(max(ready, self.t))
+                            if why is not None:
+                                return self.finish("unreachable", why)
+                            cmd = self.command()
+                if not stopped and not self.integrate(remaining, cmd):
+                    self.t = (k + 1) * o.dt_s
+                    self.world.move_to(self.t)
+                if self._contact_from is not None:
+                    pose_start = self._contact_from
                 contact = self.collides()
                 if contact and self.hit_by_other(pose_start):
                     # A moving obstacle walked into the vehicle (standing, or moving out of its

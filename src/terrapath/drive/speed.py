@@ -67,7 +67,8 @@ class SpeedLimiter:
         self.limits = options.limits(vehicle)
         self.model = options.model
         self.decel_mps2 = self.limits.decel_mps2
-        self.floor_mps = min(options.min_speed_mps, nominal_mps)
+        #: the least speed the limits keep (the speed model's floor, scaled with the vehicle)
+        self.floor_mps = min(self.model.min_speed(self.limits), nominal_mps)
         cell = self.model.terrain_speed(grid, vehicle, cost=terrain)
         self.cell_speed = np.where(cell > 0.0, cell, self.floor_mps)
         self.gradient = (
@@ -83,15 +84,12 @@ class SpeedLimiter:
     ) -> float:
         """The target speed at ``pose`` (``s_near`` along ``track``): the nominal speed, the
         terrain's, the limits ahead, the tracker's cap ``cap_mps`` and the braking
-        distance to the path's end (not below ``min_speed_mps``)."""
-        o = self.options
+        distance to the path's end (not below the speed model's floor)."""
         target = min(
             self.nominal, self.terrain_speed(pose), self.curvature_speed(track, s_near), cap_mps
         )
         d_goal = track.length - s_near
-        return min(
-            target, max(math.sqrt(2.0 * self.decel_mps2 * max(d_goal, 0.0)), o.min_speed_mps)
-        )
+        return min(target, max(math.sqrt(2.0 * self.decel_mps2 * max(d_goal, 0.0)), self.floor_mps))
 
     def terrain_speed(self, pose: tuple[float, float, float]) -> float:
         """The speed the terrain under ``pose`` allows (the speed model's cell speed, times its

@@ -215,6 +215,15 @@ class Tracker:
         self.options = options
         self.nominal_mps = float(nominal_mps)
 
+    @property
+    def floor_speed_mps(self) -> float:
+        """The speed below which the look-ahead no longer shrinks: the nominal speed, or for
+        ``regulated`` the speed at which its look-ahead reaches ``min_lookahead_m``."""
+        o = self.options
+        if o.method != "regulated":
+            return self.nominal_mps
+        return self.nominal_mps * min(1.0, o.min_lookahead_m / o.lookahead_m)
+
     def command(
         self,
         pose: PoseLike,

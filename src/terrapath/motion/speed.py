@@ -11,7 +11,10 @@ The limit at a pose is ``top x terrain(cell) x slope_factor(tan pitch)``:
 * ``terrain(cell)`` in ``(0, 1]``: ``speed_by_class[terrain_class] / top`` where the map has a
   ``terrain_class`` layer and the table names its class; else ``speed_by_cost[cost] / top``
   where that table names the cell's cost; else ``min(1, reference_cost / cost)``
-  (``reference_cost=None``: 1), floored at ``min_speed_mps / top``. Lethal cells: 0.
+  (``reference_cost=None``: 1), floored at ``min_speed / top``. Lethal cells: 0. The floor
+  ``min_speed`` is ``min_speed_mps`` where given, else :data:`MIN_SPEED_FRACTION` of the top
+  speed (the report's quad bike: 0.3 m/s of 2.235; a TurtleBot3 Burger: 0.0295 of 0.22), so
+  it scales with the vehicle.
 * ``slope_factor``: climbing loses ``uphill_slowdown`` of the speed at the vehicle's max pitch,
   linearly in ``tan pitch`` (descending, ``downhill_slowdown``); beyond max pitch, 0.
 
@@ -25,6 +28,8 @@ The limit at a pose is ``top x terrain(cell) x slope_factor(tan pitch)``:
 >>> grid = tp.GridMap(np.array([[1.0, 4.0, np.inf]]))
 >>> SpeedModel(reference_cost=2.0).terrain_speed(grid, v).round(3).tolist()
 [[2.235, 1.118, 0.0]]
+>>> round(m.min_speed(v), 3), round(m.min_speed(tp.vehicle_preset("turtlebot3")), 4)
+(0.3, 0.0295)
 """
 
 from __future__ import annotations
@@ -42,7 +47,12 @@ from .vehicle import Vehicle
 if TYPE_CHECKING:
     from ..maps.grid import GridMap
 
-__all__ = ["SpeedModel"]
+__all__ = ["MIN_SPEED_FRACTION", "SpeedModel"]
+
+#: The terrain limit's floor as a fraction of the top speed, where ``min_speed_mps`` is not
+#: given: the report's quad bike's 0.3 m/s of its 2.235 m/s (5 mph).
+MIN_SPEED_FRACTION = 0.3 / 2.235
+_REF_MIN_MPS, _REF_TOP_MPS = 0.3, 2.235  # (computed as 0.3 x top / 2.235: exactly 0.3 at 2.235)
 
 
 def _speed_table(name: str, table: Any, key_kind: type) -> dict[Any, float] | None:
@@ -75,8 +85,10 @@ class SpeedModel:
     reference_cost : float or None, default 2.0
         Cost per metre up to which the top speed holds (speed falls as ``reference / cost``
         above it); ``None``: cost does not limit the speed.
-    min_speed_mps : float, default 0.3
-        Floor of the terrain limit on passable cells (> 0).
+    min_speed_mps : float or None, default None
+        Floor of the terrain limit on passable cells (> 0), m/s; ``None``:
+        :data:`MIN_SPEED_FRACTION` of the top speed (0.3 m/s for the quad bike), so that a
+        small robot's floor is not above its top speed (:meth:`min_speed`).
     speed_by_cost : mapping float -> float, or None
         Cell cost -> speed (m/s), overriding the formula for those costs (class terrain made
         with one cost per class, e.g. the report's tarmac 5 / grass 10 / gravel 15).
@@ -88,7 +100,7 @@ class SpeedModel:
 
     top_speed_mps: float | None = option(None, gt=0)
     reference_cost: float | None = option(2.0, gt=0, optional=True)
-    min_speed_mps: float = option(0.3, gt=0)
+    min_speed_mps: float | None = option(None, gt=0)
     speed_by_cost: Mapping[float, float] | None = option(None, kind=object, label="mapping")
     speed_by_class: Mapping[int, float] | None = option(None, kind=object, label="mapping")
     uphill_slowdown: float = option(0.5, ge=0.0, lt=1.0)
@@ -107,6 +119,14 @@ class SpeedModel:
         """The top speed in m/s (this model's, or the vehicle's)."""
         return float(self.top_speed_mps if self.top_speed_mps is not None else vehicle.speed_mps)
 
+    def min_speed(self, vehicle: Vehicle) -> float:
+        """The floor of the terrain limit in m/s: ``min_speed_mps``, or
+        :data:`MIN_SPEED_FRACTION` of :meth:`top_speed`; never above the top speed."""
+        top = self.top_speed(vehicle)
+        if self.min_speed_mps is None:
+            return _REF_MIN_MPS * (top / _REF_TOP_MPS)
+        return min(float(self.min_speed_mps), top)
+
     def terrain_speed(
         self, grid: GridMap, vehicle: Vehicle, cost: np.ndarray | None = None
     ) -> np.ndarray:
@@ -122,7 +142,7 @@ class SpeedModel:
                 if self.reference_cost is None
                 else np.minimum(1.0, self.reference_cost / c)
             )
-        v = np.maximum(top * frac, min(self.min_speed_mps, top))
+        v = np.maximum(top * frac, self.min_speed(vehicle))
         if self.speed_by_cost:
             for k, s in self.speed_by_cost.items():
                 v = np.where(c == k, s, v)
