@@ -298,11 +298,21 @@ def astar_search(
 
 @njit(cache=True, nogil=True)
 def extract_path(parent, node):
-    """Flat indices from the start to ``node`` by following ``parent`` (-1 ends the chain)."""
+    """Flat indices from the start to ``node`` by following ``parent`` (-1 ends the chain).
+
+    A chain visits each node at most once, so a walk longer than ``parent`` has entries is a
+    cycle (parents corrupted): it raises ``RuntimeError`` instead of looping forever.
+    """
     n = 0
     p = node
+    cap = parent.shape[0]
     while p >= 0:
         n += 1
+        if n > cap:
+            raise RuntimeError(
+                "extract_path: the parent chain is longer than the map has nodes (a cycle); "
+                "this is a bug in terrapath, please report it"
+            )
         p = parent[p]
     out = np.empty(n, dtype=np.int64)
     p = node

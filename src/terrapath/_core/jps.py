@@ -326,16 +326,23 @@ def extract_jps_path(parent, node, W):
     Consecutive jump points are joined by a diagonal run followed by a straight run (either may be
     empty: :mod:`.jps` uses pure runs, :mod:`.jps_plus` two-part ones), the canonical order of
     jump point search. Each is walked one cell at a time, so the result is a valid 8-connected cell
-    path.
+    path. A path visits each cell at most once, so a walk longer than ``parent`` has entries is
+    a cycle (parents corrupted): it raises ``RuntimeError`` instead of looping forever.
     """
     # Count cells first: a segment of offset (ex, ey) has max(|ex|, |ey|) steps.
     n = 1
     p = node
+    cap = parent.shape[0]
     while parent[p] >= 0:
         q = parent[p]
         py = p // W
         qy = q // W
         n += max(abs((p - py * W) - (q - qy * W)), abs(py - qy))
+        if n > cap:
+            raise RuntimeError(
+                "extract_jps_path: the parent chain is longer than the map has cells (a cycle); "
+                "this is a bug in terrapath, please report it"
+            )
         p = q
     out = np.empty(n, dtype=np.int64)
     i = n - 1

@@ -30,6 +30,7 @@ __all__ = [
     "StampedWorkspace",
     "WorkspaceCache",
     "check_point",
+    "clamp_expansions",
     "run_chunked",
     "snap_endpoints",
 ]
@@ -92,6 +93,8 @@ class Query(Generic[OptionsT]):
     options: OptionsT
     t0: float
     stats: dict[str, Any] = field(default_factory=dict)
+    #: ``(start, goal, goal tolerance m)`` once :meth:`expect_endpoints` is called.
+    endpoints: tuple[tuple[float, float], tuple[float, float], float] | None = None
 
     @classmethod
     def begin(
@@ -118,6 +121,18 @@ class Query(Generic[OptionsT]):
         """``TIMEOUT`` with no path at all (``limit`` names the limit that stopped the search)."""
         return self._empty(Status.TIMEOUT, expansions, {"limit": limit, **stats})
 
+    def expect_endpoints(
+        self, start: tuple[float, float], goal: tuple[float, float], goal_tolerance_m: float
+    ) -> None:
+        """Declare the query's start and goal (world metres) and the method's documented goal
+        tolerance: :meth:`found` then checks every ``EXACT`` / ``APPROXIMATE`` path against them.
+        """
+        self.endpoints = (
+            (float(start[0]), float(start[1])),
+            (float(goal[0]), float(goal[1])),
+            float(goal_tolerance_m),
+        )
+
     def found(
         self,
         status: Status,
@@ -128,7 +143,14 @@ class Query(Generic[OptionsT]):
         length: float | None = None,
         **stats: Any,
     ) -> PlanResult:
-        """A path: ``cost`` is its exact line integral; ``length`` defaults to ``path.length``."""
+        """A path: ``cost`` is its exact line integral; ``length`` defaults to ``path.length``.
+
+        The rule of every status but ``NO_PATH`` / ``TIMEOUT``: the path starts at the start and
+        ends at the goal within the method's tolerance (:meth:`expect_endpoints`). A result that
+        breaks it is a bug, raised here rather than returned as a success.
+        """
+        if self.endpoints is not None and status in (Status.EXACT, Status.APPROXIMATE):
+            _check_endpoints(self.method, status, path, *self.endpoints)
         self.stats.update(stats)
         return PlanResult(
             status,
@@ -155,14 +177,42 @@ class Query(Generic[OptionsT]):
         )
 
 
+def _check_endpoints(
+    method: str,
+    status: Status,
+    path: Path,
+    start: tuple[float, float],
+    goal: tuple[float, float],
+    tol_m: float,
+) -> None:
+    """Raise when a path reported as reaching the goal does not start at the start or does not
+    end within ``tol_m`` of the goal (a slack of 1e-6 m, more far from the origin, for rounding).
+    """
+    xy = np.asarray(path.xy, dtype=np.float64)
+    slack = 1e-6 + 1e-12 * max(abs(start[0]), abs(start[1]), abs(goal[0]), abs(goal[1]))
+    d0 = math.hypot(xy[0, 0] - start[0], xy[0, 1] - start[1]) if len(xy) else math.inf
+    d1 = math.hypot(xy[-1, 0] - goal[0], xy[-1, 1] - goal[1]) if len(xy) else math.inf
+    if d0 <= slack and d1 <= tol_m + slack:
+        return
+    raise RuntimeError(
+        f"{method}: a {status.value} path must start at the start and end within {tol_m:.6g} m "
+        f"of the goal; it starts {d0:.6g} m from the start and ends {d1:.6g} m from the goal "
+        "(this is a bug in terrapath)"
+    )
+
+
 def check_point(value: Any, what: str) -> tuple[float, float]:
     """``value`` as a finite ``(x, y)`` pair of floats, or :class:`InvalidParameter`."""
+    from ..errors import format_value  # one line, plain numbers: never numpy's array(...)
+
     try:
         x, y = (float(v) for v in value)
     except (TypeError, ValueError):
-        raise InvalidParameter(f"{what}: must be a pair (x, y) in metres, got {value!r}") from None
+        raise InvalidParameter(
+            f"{what}: must be a pair (x, y) in metres, got {format_value(value)}"
+        ) from None
     if not (math.isfinite(x) and math.isfinite(y)):
-        raise InvalidParameter(f"{what}: must be finite, got {value!r}")
+        raise InvalidParameter(f"{what}: must be finite, got {format_value(value)}")
     return x, y
 
 
@@ -179,6 +229,26 @@ def snap_endpoints(grid: GridMap, start: PointLike, goal: PointLike) -> tuple[in
     return sx, sy, gx, gy
 
 
+def clamp_expansions(max_expansions: int | None) -> int:
+    """``max_expansions`` as the int64 budget the kernels count against (``None``: unlimited).
+
+    The one place a user's expansion limit meets the kernels' int64 counters: any larger value
+    (``2**70``) means the same as no limit, so it is clamped instead of overflowing.
+
+    >>> clamp_expansions(None) == clamp_expansions(2**70) == 1 << 62
+    True
+    """
+    if max_expansions is None:
+        return _UNLIMITED
+    return min(int(max_expansions), _UNLIMITED)
+
+
+#: The chunk schedule's reference budget: a budget this long or longer starts with the full
+#: ``first_chunk``; a shorter one with a proportionally smaller first chunk (at least
+#: ``min_chunk``), so that no first chunk runs for a large share of a short budget.
+_FULL_FIRST_CHUNK_S = 0.25
+
+
 def run_chunked(
     step: Callable[[int], bool],
     expansions: Callable[[], int],
@@ -186,11 +256,11 @@ def run_chunked(
     max_time_s: float | None,
     t0: float,
     *,
-    min_chunk: int = 1024,
+    min_chunk: int = 64,
     first_chunk: int = 4096,
     max_chunk: int = 1 << 20,
     time_share: float = 0.5,
-    max_growth: float | None = None,
+    max_growth: float | None = 8.0,
 ) -> str | None:
     """Drive a resumable search kernel until it ends or a limit is hit.
 
@@ -199,22 +269,34 @@ def run_chunked(
     between chunks. ``step(todo)`` runs the kernel for at most ``todo`` expansions and returns
     True when it stopped only because it used them up; ``expansions()`` is the running total.
 
+    ``t0`` is the query's start (:meth:`Query.begin`): its set-up counts inside ``max_time_s``.
+    A budget that set-up has already used up still runs one expansion (so the kernel's state
+    is a valid stopped search) and returns ``"max_time_s"``. ``max_expansions`` is clamped to
+    the kernels' int64 range (:func:`clamp_expansions`).
+
     Parameters
     ----------
     min_chunk, first_chunk, max_chunk, time_share, max_growth
         The chunk schedule, used only with ``max_time_s``: the first chunk is ``first_chunk``
-        expansions; each next one aims at ``time_share`` of the remaining time at the rate just
-        measured, clipped to ``[min_chunk, max_chunk]`` and (unless ``None``) to ``max_growth``
-        times the previous chunk. Without ``max_time_s`` one call runs up to ``max_expansions``.
+        expansions, scaled down for a budget shorter than 0.25 s (at least ``min_chunk``);
+        each next one aims at ``time_share`` of the remaining time at the rate just measured,
+        clipped to ``[min_chunk, max_chunk]`` and (unless ``None``) to ``max_growth`` times the
+        previous chunk. Without ``max_time_s`` one call runs up to ``max_expansions``.
 
     Returns
     -------
     str or None
         ``"max_expansions"`` or ``"max_time_s"`` when that limit stopped the search, else None.
     """
-    max_exp = max_expansions if max_expansions is not None else _UNLIMITED
+    max_exp = clamp_expansions(max_expansions)
     deadline = None if max_time_s is None else t0 + max_time_s
     chunk = first_chunk
+    if deadline is not None:
+        left = deadline - time.perf_counter()
+        if left <= 0.0:
+            chunk = 1
+        elif left < _FULL_FIRST_CHUNK_S:
+            chunk = max(min(min_chunk, first_chunk), int(first_chunk * left / _FULL_FIRST_CHUNK_S))
     while True:
         todo = max_exp - expansions()
         if deadline is not None:
@@ -229,11 +311,11 @@ def run_chunked(
             if now >= deadline:
                 return "max_time_s"
             # Aim the next chunk at a share of the remaining time at the measured rate.
-            rate = chunk / max(now - tk, 1e-6)
+            rate = todo / max(now - tk, 1e-6)
             nxt = min(max(rate * (deadline - now) * time_share, min_chunk), max_chunk)
             if max_growth is not None:
-                nxt = min(nxt, max_growth * chunk)
-            chunk = int(nxt)
+                nxt = min(nxt, max(max_growth * todo, min_chunk))
+            chunk = max(int(nxt), 1)
 
 
 class WorkspaceCache:

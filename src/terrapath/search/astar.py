@@ -15,11 +15,16 @@ expanding far fewer nodes. A uniform map that serves many exact queries moves on
 (precomputed jump distances, :mod:`terrapath._core.jps_plus`) and then to JPS+ with a landmark
 heuristic (:mod:`terrapath._core.landmarks`), each once the time spent searching the map exceeds
 its estimated build cost; :func:`prepare_jps` builds both up front. Every variant is exact.
+
+Threads may plan on one map at once (docs/architecture.md, "Threads"): the search buffers are
+per thread (:class:`_Workspace`), the map's read-only data and its JPS+ data are shared
+(:class:`_MapData`, :class:`_JpsPlus`) and built once.
 """
 
 from __future__ import annotations
 
 import math
+import threading
 import time
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -69,7 +74,7 @@ if TYPE_CHECKING:
     from ..motion.vehicle import Vehicle
     from .terrain_field import TerrainField
 
-__all__ = ["AStarOptions", "plan_astar", "prepare_jps"]
+__all__ = ["AStarOptions", "plan_astar", "plan_astar_canonical", "prepare_jps"]
 
 _SQRT2 = math.sqrt(2.0)
 _JUMP_CHOICES = ("auto", "always", "never")
@@ -142,34 +147,25 @@ class AStarOptions:
         validate_options(self)
 
 
-# ---------------------------------------------------------------------------- per-map workspace
-class _Workspace(StampedWorkspace):
-    """Padded flat arrays of one map plus the per-query buffers, reused between queries.
+# ---------------------------------------------------------------------------- per-map data
+# Threads (docs/architecture.md, "Threads"): what no search writes -- the padded free mask, the
+# half-costs, the move mask and the JPS+ data with its ski-rental account -- is one shared
+# :class:`_MapData` per map; what a search writes -- g, parents, stamps, the heap, the JPS+
+# records and queue -- is one :class:`_Workspace` per map *and thread*.
+class _MapData:
+    """Read-only data of one map, shared by every thread that plans on it.
 
-    ``g``, ``parent`` and the heap are only valid where ``stamp`` carries the current query's
-    tags, so a new query costs O(1) set-up instead of clearing N cells.
+    ``hcost`` and ``mask`` are built on first use (two threads may both build them; the arrays
+    are equal and the assignment is atomic); ``jps`` is the map's :class:`_JpsPlus`.
     """
 
-    __slots__ = (
-        "H",
-        "W",
-        "_hcost",
-        "_jps",
-        "_mask",
-        "free",
-        "g",
-        "grid",
-        "heap",
-        "parent",
-        "uniform",
-    )
+    __slots__ = ("H", "W", "_hcost", "_mask", "free", "grid", "jps", "uniform")
 
     def __init__(self, grid: GridMap) -> None:
         ny, nx = grid.shape
         self.grid = grid
         self.H, self.W = ny + 2, nx + 2
-        n = self.H * self.W
-        if n >= 2**31 - 1:
+        if self.H * self.W >= 2**31 - 1:
             raise InvalidMap(
                 f"cost: shape {grid.shape} has too many cells for the grid search (max 2**31 - 1 padded)"
             )
@@ -179,13 +175,7 @@ class _Workspace(StampedWorkspace):
         self.uniform = grid.is_uniform
         self._hcost: np.ndarray | None = None
         self._mask: np.ndarray | None = None
-        self._jps: _JpsPlus | None = None
-        # Untouched pages of np.empty/np.zeros cost no memory, so a short query on a big map stays small.
-        self.g = np.empty(n, dtype=np.float64)
-        self.parent = np.empty(n, dtype=np.int32)
-        self.stamp = np.zeros(n, dtype=np.uint32)
-        self.heap = heap_new(4096)
-        self.tag = 0
+        self.jps = _JpsPlus(self)
 
     @property
     def hcost(self) -> np.ndarray:
@@ -198,16 +188,175 @@ class _Workspace(StampedWorkspace):
 
     @property
     def mask(self) -> np.ndarray:
+        """Allowed moves per padded cell (:func:`terrapath._core.astar.build_move_mask`)."""
         if self._mask is None:
             self._mask = build_move_mask(self.free, self.W, self.H)
         return self._mask
 
+
+class _JpsPlus:
+    """JPS+ data of one uniform map, shared by its threads: jump table, landmarks, ski rental.
+
+    Precomputation is paid for only by maps that are searched enough to recover it (the "ski
+    rental" rule, which never costs more than twice the best offline choice): a map's JPS queries
+    scan online (:mod:`.._core.jps`) until the time spent in them exceeds the estimated cost of
+    the jump table, then use JPS+; once it exceeds the estimated cost of the landmark fields too,
+    the heuristic gains :data:`LANDMARKS` differential landmarks. :func:`prepare_jps` builds both
+    at once for callers that know a map will serve many queries.
+
+    Each is built once, under a lock: a query that finds another thread building scans online
+    meanwhile. ``table`` and ``lm`` are complete before they are stored and never written after.
+    """
+
+    __slots__ = ("_account", "_build", "lm", "m", "spent_s", "table")
+
+    def __init__(self, m: _MapData) -> None:
+        self.m = m
+        self.table: np.ndarray | None = None
+        self.lm: np.ndarray | None = None
+        self.spent_s = 0.0
+        self._account = threading.Lock()
+        self._build = threading.Lock()
+
+    @property
+    def n(self) -> int:
+        return self.m.H * self.m.W
+
+    def table_fits(self) -> bool:
+        return self.n <= MAX_CELLS and 8 * self.n <= JPS_PLUS_MAX_BYTES
+
+    def landmarks_fit(self) -> bool:
+        return self.n <= LANDMARK_MAX_CELLS and bool(self.m.free.any())
+
+    def build_table(self, wait: bool = True) -> bool:
+        """Build the jump table unless built; False when another thread holds the build
+        (``wait=False``) and the table is not there yet."""
+        if self.table is None:
+            if not self._build.acquire(blocking=wait):
+                return False
+            try:
+                if self.table is None:
+                    self.table = build_jump_table(self.m.free, self.m.W, self.m.H)
+            finally:
+                self._build.release()
+        return True
+
+    def build_landmarks(self, wait: bool = True) -> None:
+        """Build the landmark fields unless built (skipped while another thread builds)."""
+        if self.lm is None and self._build.acquire(blocking=wait):
+            try:
+                if self.lm is None:
+                    self.lm, _cells = build_landmarks(
+                        self.m.free, self.m.W, LANDMARKS, *queue_new(4096)
+                    )
+            finally:
+                self._build.release()
+
+    def charge(self, seconds: float) -> None:
+        """Add a JPS query's search time to the map's ski-rental account."""
+        with self._account:
+            self.spent_s += seconds
+
+    def ready(self) -> bool:
+        """Whether this query should run JPS+ (building what the ski-rental rule has paid for)."""
+        if self.table is None:
+            if not self.table_fits() or self.spent_s < _TABLE_S_PER_CELL * self.n:
+                return False
+            if not self.build_table(wait=False):
+                return False
+        if (
+            self.lm is None
+            and self.landmarks_fit()
+            and self.spent_s >= _LANDMARK_S_PER_CELL * LANDMARKS * self.n
+        ):
+            self.build_landmarks(wait=False)
+        return True
+
+    def goal_row(self, t: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(lm, lg)`` for a query to flat cell ``t``: empty without landmarks, NaN where unreachable."""
+        lm = self.lm
+        if lm is None:
+            return _NO_LANDMARKS, _NO_LANDMARKS
+        lg = lm[t * LANDMARKS : (t + 1) * LANDMARKS].copy()
+        lg[~np.isfinite(lg)] = np.nan
+        return lm, lg
+
+
+# ---------------------------------------------------------------------------- per-thread buffers
+class _Workspace(StampedWorkspace):
+    """One thread's search buffers for one map, reused between its queries; ``m`` is the map's
+    shared :class:`_MapData` (``free``, ``hcost``, ``mask``, ``uniform`` and ``jps`` read it).
+
+    ``g``, ``parent`` and the heap are only valid where ``stamp`` carries the current query's
+    tags, so a new query costs O(1) set-up instead of clearing N cells. The JPS+ records,
+    ``seen`` bytes and radix queue are allocated on this thread's first JPS+ query.
+    """
+
+    __slots__ = (
+        "H",
+        "W",
+        "g",
+        "grid",
+        "heap",
+        "jnodes",
+        "jqueue",
+        "jseen",
+        "jtag",
+        "m",
+        "parent",
+    )
+
+    def __init__(self, grid: GridMap) -> None:
+        self.m: _MapData = _MAPS.get(grid)
+        self.grid = grid
+        self.H, self.W = self.m.H, self.m.W
+        n = self.H * self.W
+        # Untouched pages of np.empty/np.zeros cost no memory, so a short query on a big map stays small.
+        self.g = np.empty(n, dtype=np.float64)
+        self.parent = np.empty(n, dtype=np.int32)
+        self.stamp = np.zeros(n, dtype=np.uint32)
+        self.heap = heap_new(4096)
+        self.tag = 0
+        self.jnodes: np.ndarray | None = None
+        self.jseen: np.ndarray | None = None
+        self.jqueue: tuple[np.ndarray, ...] | None = None
+        self.jtag = 0
+
+    @property
+    def free(self) -> np.ndarray:
+        return self.m.free
+
+    @property
+    def uniform(self) -> bool:
+        return self.m.uniform
+
+    @property
+    def hcost(self) -> np.ndarray:
+        """Half the cell cost per padded cell (shared, see :class:`_MapData`)."""
+        return self.m.hcost
+
+    @property
+    def mask(self) -> np.ndarray:
+        return self.m.mask
+
     @property
     def jps(self) -> _JpsPlus:
-        """The JPS+ state of this map (precomputed data built on demand, see :class:`_JpsPlus`)."""
-        if self._jps is None:
-            self._jps = _JpsPlus(self)
-        return self._jps
+        """The map's shared JPS+ data (:class:`_JpsPlus`)."""
+        return self.m.jps
+
+    def next_jps_tag(self) -> int:
+        """Open tag of a new JPS+ query (closed is tag + 1), cycling 2..254 in the byte ``jseen``;
+        allocates this thread's JPS+ buffers on first use."""
+        if self.jseen is None:
+            n = self.H * self.W
+            self.jnodes = nodes_new(n)
+            self.jseen = np.zeros(n, dtype=np.uint8)
+            self.jqueue = queue_new(4096)
+        self.jtag += 2
+        if self.jtag > 254:
+            self.jseen.fill(0)
+            self.jtag = 2
+        return self.jtag
 
     def flat(self, ix: int, iy: int) -> int:
         return (iy + 1) * self.W + ix + 1
@@ -217,91 +366,13 @@ class _Workspace(StampedWorkspace):
         return ix - 1, iy - 1
 
 
-class _JpsPlus:
-    """JPS+ data of one uniform map: jump table, landmarks, search records and queue.
-
-    Precomputation is paid for only by maps that are searched enough to recover it (the "ski
-    rental" rule, which never costs more than twice the best offline choice): a map's JPS queries
-    scan online (:mod:`.._core.jps`) until the time spent in them exceeds the estimated cost of
-    the jump table, then use JPS+; once it exceeds the estimated cost of the landmark fields too,
-    the heuristic gains :data:`LANDMARKS` differential landmarks. :func:`prepare_jps` builds both
-    at once for callers that know a map will serve many queries.
-    """
-
-    __slots__ = ("lm", "nodes", "queue", "seen", "spent_s", "table", "tag", "ws")
-
-    def __init__(self, ws: _Workspace) -> None:
-        self.ws = ws
-        self.table: np.ndarray | None = None
-        self.lm: np.ndarray | None = None
-        self.nodes: np.ndarray | None = None
-        self.seen: np.ndarray | None = None
-        self.queue: tuple[np.ndarray, ...] | None = None
-        self.tag = 0
-        self.spent_s = 0.0
-
-    @property
-    def n(self) -> int:
-        return self.ws.H * self.ws.W
-
-    def table_fits(self) -> bool:
-        return self.n <= MAX_CELLS and 8 * self.n <= JPS_PLUS_MAX_BYTES
-
-    def landmarks_fit(self) -> bool:
-        return self.n <= LANDMARK_MAX_CELLS and bool(self.ws.free.any())
-
-    def build_table(self) -> None:
-        ws = self.ws
-        self.table = build_jump_table(ws.free, ws.W, ws.H)
-        self.nodes = nodes_new(self.n)
-        self.seen = np.zeros(self.n, dtype=np.uint8)
-        self.queue = queue_new(4096)
-
-    def build_landmarks(self) -> None:
-        ws = self.ws
-        if self.queue is None:
-            self.queue = queue_new(4096)
-        lm, _cells = build_landmarks(ws.free, ws.W, LANDMARKS, *self.queue)
-        self.lm = lm
-
-    def ready(self) -> bool:
-        """Whether this query should run JPS+ (building what the ski-rental rule has paid for)."""
-        if self.table is None:
-            if not self.table_fits() or self.spent_s < _TABLE_S_PER_CELL * self.n:
-                return False
-            self.build_table()
-        if (
-            self.lm is None
-            and self.landmarks_fit()
-            and self.spent_s >= _LANDMARK_S_PER_CELL * LANDMARKS * self.n
-        ):
-            self.build_landmarks()
-        return True
-
-    def next_tag(self) -> int:
-        """Open tag of a new query (closed is tag + 1), cycling 2..254 in the byte ``seen``."""
-        self.tag += 2
-        if self.tag > 254:
-            assert self.seen is not None  # built with the table (ready())
-            self.seen.fill(0)
-            self.tag = 2
-        return self.tag
-
-    def goal_row(self, t: int) -> tuple[np.ndarray, np.ndarray]:
-        """``(lm, lg)`` for a query to flat cell ``t``: empty without landmarks, NaN where unreachable."""
-        if self.lm is None:
-            return _NO_LANDMARKS, _NO_LANDMARKS
-        lg = self.lm[t * LANDMARKS : (t + 1) * LANDMARKS].copy()
-        lg[~np.isfinite(lg)] = np.nan
-        return self.lm, lg
-
-
 def prepare_jps(grid: GridMap) -> dict[str, float]:
     """Build the JPS+ data of a uniform map now instead of on demand.
 
     For applications that will run many exact queries on one map: afterwards every JPS query on
     ``grid`` uses JPS+ with landmarks (where the map's size allows; see :data:`JPS_PLUS_MAX_BYTES`
-    and :data:`LANDMARK_MAX_CELLS`). Maps with several cell costs are left alone.
+    and :data:`LANDMARK_MAX_CELLS`). Maps with several cell costs are left alone. The data are
+    shared by every thread that plans on ``grid``.
 
     Returns
     -------
@@ -309,11 +380,11 @@ def prepare_jps(grid: GridMap) -> dict[str, float]:
         ``table_s`` and ``landmarks_s`` (seconds spent building, 0 if not built) and
         ``table_bytes`` and ``landmark_bytes`` (memory held).
     """
-    ws = workspace(grid)
     out = {"table_s": 0.0, "landmarks_s": 0.0, "table_bytes": 0.0, "landmark_bytes": 0.0}
-    if not ws.uniform:
+    m = workspace(grid).m
+    if not m.uniform:
         return out
-    jp = ws.jps
+    jp = m.jps
     if jp.table is None and jp.table_fits():
         t0 = time.perf_counter()
         jp.build_table()
@@ -327,12 +398,27 @@ def prepare_jps(grid: GridMap) -> dict[str, float]:
     return out
 
 
+_MAPS = WorkspaceCache(_MapData)
 _WORKSPACES = WorkspaceCache(_Workspace, per_thread=True)
 
 
+def map_data(grid: GridMap) -> _MapData:
+    """The shared read-only data of ``grid`` (padded ``free``, ``hcost``, ``mask``, ``W``, ``H``)."""
+    m: _MapData = _MAPS.get(grid)
+    return m
+
+
 def workspace(grid: GridMap) -> _Workspace:
-    """The reusable workspace of ``grid`` (see :class:`~terrapath.search._common.WorkspaceCache`)."""
-    return _WORKSPACES.get(grid)
+    """This thread's reusable workspace of ``grid`` (:class:`~terrapath.search._common.WorkspaceCache`).
+
+    Its ``m`` is the map's shared data, looked up again here so that it stays the most recent
+    entry of the shared cache while the map is in use (and follows a rebuilt entry).
+    """
+    ws: _Workspace = _WORKSPACES.get(grid)
+    m = _MAPS.get(grid)
+    if ws.m is not m:
+        ws.m = m
+    return ws
 
 
 def _octile(ax: int, ay: int, bx: int, by: int) -> float:
@@ -376,14 +462,14 @@ def _seed_heap(ws: _Workspace, s: int, h0: float) -> tuple[int, np.ndarray, np.n
     return tag, new_state(1, s), np.array([np.inf])
 
 
-def _seed_jps_plus(jp: _JpsPlus, s: int, t: int) -> tuple[int, np.ndarray, np.ndarray]:
-    """Open the start ``s`` in the radix queue of JPS+: ``(tag, state, fstate)``."""
-    tag = jp.next_tag()
-    assert jp.queue is not None  # built with the table (jp.ready())
-    rk, rg, ri, rn, heads = jp.queue
+def _seed_jps_plus(ws: _Workspace, s: int, t: int) -> tuple[int, np.ndarray, np.ndarray]:
+    """Open the start ``s`` in this thread's JPS+ radix queue: ``(tag, state, fstate)``."""
+    tag = ws.next_jps_tag()
+    assert ws.jqueue is not None  # allocated by next_jps_tag()
+    rk, rg, ri, rn, heads = ws.jqueue
     state = np.zeros(N_STATE_RQ, dtype=np.int64)
     fstate = np.zeros(N_FSTATE)
-    jps_plus_start(s, t, jp.ws.W, jp.nodes, jp.seen, tag, rk, rg, ri, rn, heads, state, fstate)
+    jps_plus_start(s, t, ws.W, ws.jnodes, ws.jseen, tag, rk, rg, ri, rn, heads, state, fstate)
     return tag, state, fstate
 
 
@@ -437,7 +523,8 @@ def _run_heap(
 
 def _run_jps_plus(
     q: Query[AStarOptions],
-    jp: _JpsPlus,
+    ws: _Workspace,
+    table: np.ndarray,
     t: int,
     tag: int,
     state: np.ndarray,
@@ -446,10 +533,10 @@ def _run_jps_plus(
 ) -> str | None:
     """Run JPS+ to the goal ``t`` in chunks; returns the limit that stopped it."""
     opts = q.options
-    free, table, W, nodes, seen = jp.ws.free, jp.table, jp.ws.W, jp.nodes, jp.seen
+    free, W, nodes, seen = ws.free, ws.W, ws.jnodes, ws.jseen
     lm, lg = landmarks
-    assert jp.queue is not None
-    rk, rg, ri, rn, heads = jp.queue
+    assert ws.jqueue is not None
+    rk, rg, ri, rn, heads = ws.jqueue
     radix = [rk, rg, ri, rn]
 
     def step(todo: int) -> bool:
@@ -461,14 +548,14 @@ def _run_jps_plus(
     limit_hit = run_chunked(
         step, lambda: int(state[ST_EXPANSIONS]), opts.max_expansions, opts.max_time_s, q.t0
     )
-    jp.queue = (radix[0], radix[1], radix[2], radix[3], heads)
+    ws.jqueue = (radix[0], radix[1], radix[2], radix[3], heads)
     return limit_hit
 
 
 def _extract_cells(ws: _Workspace, jps_plus: bool, use_jps: bool, node: int) -> tuple[Any, float]:
     """Flat cells of the path from the start to ``node`` and its cost in cell units."""
     if jps_plus:
-        nodes = ws.jps.nodes
+        nodes = ws.jnodes
         assert nodes is not None
         cells = extract_jps_path(nodes["parent"], node, ws.W)
         return cells, float(nodes["g"][node]) * ws.grid.min_cost
@@ -526,14 +613,56 @@ def plan_astar(
         Start or goal off the map or in a lethal cell.
     InvalidParameter
         ``jump_points="always"`` on a map whose free cells do not all have the same cost.
+
+    Notes
+    -----
+    On a uniform map the cost is the same whichever jump point variant runs, but the path may
+    be another of the equally cheap ones once the map has moved on to JPS+ (or to landmarks):
+    among optimal paths the variants break ties differently. :func:`plan_astar_canonical`
+    never switches. Safe to call from several threads on one ``grid`` (docs/architecture.md,
+    "Threads").
     """
     q = Query.begin("astar", grid, options, AStarOptions)
+    return _plan(q, start, goal, heading, terrain, allow_jps_plus=True)
+
+
+def plan_astar_canonical(
+    grid: GridMap,
+    start: PointLike,
+    goal: PointLike,
+    options: AStarOptions | None = None,
+    *,
+    heading: float = 0.0,
+    terrain: TerrainField | None = None,
+) -> PlanResult:
+    """:func:`plan_astar` whose path depends only on the map and the query, not on its history.
+
+    The same search as ``plan_astar`` except that a uniform map always scans online (JPS, or
+    plain A* with ``jump_points="never"``) and never uses the JPS+ data that earlier queries may
+    have paid for, so the tie-break among equally cheap paths never changes. ``astar-smooth``
+    smooths this path: its answer must not depend on which variant ran before.
+    """
+    q = Query.begin("astar", grid, options, AStarOptions)
+    return _plan(q, start, goal, heading, terrain, allow_jps_plus=False)
+
+
+def _plan(
+    q: Query[AStarOptions],
+    start: PointLike,
+    goal: PointLike,
+    heading: float,
+    terrain: TerrainField | None,
+    *,
+    allow_jps_plus: bool,
+) -> PlanResult:
+    grid = q.grid
     sx, sy, gx, gy = snap_endpoints(grid, start, goal)
     ws = workspace(grid)
     if terrain is not None:
         return _plan_terrain(q, ws, terrain, sx, sy, gx, gy, heading)
     use_jps = _use_jump_points(grid, ws, q.options)
-    jps_plus = _jps_plus_ready(ws.jps if use_jps else None, q.options)
+    jp = ws.jps if use_jps and allow_jps_plus else None
+    jps_plus = _jps_plus_ready(jp, q.options)
     q.stats.update(
         jump_points=use_jps,
         heuristic_weight=q.options.heuristic_weight,
@@ -543,7 +672,7 @@ def plan_astar(
     )
     s, t = ws.flat(sx, sy), ws.flat(gx, gy)
     h0 = _octile(sx, sy, gx, gy)
-    tag, state, limit_hit = _search(q, ws, use_jps, jps_plus, s, t, h0)
+    tag, state, limit_hit = _search(q, ws, use_jps, jps_plus, s, t, h0, jp)
     return _result(q, ws, use_jps, jps_plus, tag, state, limit_hit, heading)
 
 
@@ -555,27 +684,28 @@ def _search(
     s: int,
     t: int,
     octile: float,
+    jp: _JpsPlus | None,
 ) -> tuple[int, np.ndarray, str | None]:
     """Seed the queue with ``s`` and run the chosen variant to ``t``: ``(tag, state, limit)``.
 
-    ``octile`` is the start's octile distance to the goal in cells. A JPS map's search time
-    counts towards building its JPS+ data (the ski-rental rule of :class:`_JpsPlus`).
+    ``octile`` is the start's octile distance to the goal in cells. With ``jp`` (a JPS query
+    that may use JPS+) the search time counts towards building the map's JPS+ data (the
+    ski-rental rule of :class:`_JpsPlus`).
     """
     w = q.options.heuristic_weight
-    jp = ws.jps if use_jps else None
     if jps_plus:
-        assert jp is not None
+        assert jp is not None and jp.table is not None  # jp.ready()
         landmarks = jp.goal_row(t)
         q.stats["landmarks"] = landmarks[1].shape[0]
-        tag, state, fstate = _seed_jps_plus(jp, s, t)
+        tag, state, fstate = _seed_jps_plus(ws, s, t)
         ts = time.perf_counter()
-        limit_hit = _run_jps_plus(q, jp, t, tag, state, fstate, landmarks)
+        limit_hit = _run_jps_plus(q, ws, jp.table, t, tag, state, fstate, landmarks)
     else:
         tag, state, fstate = _seed_heap(ws, s, octile * (w if use_jps else w * ws.grid.min_cost))
         ts = time.perf_counter()
         limit_hit = _run_heap(q, ws, use_jps, t, tag, state, fstate)
     if jp is not None:
-        jp.spent_s += time.perf_counter() - ts
+        jp.charge(time.perf_counter() - ts)
     return tag, state, limit_hit
 
 

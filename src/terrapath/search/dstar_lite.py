@@ -34,15 +34,21 @@ in a lethal cell raises :class:`StartBlocked`, as ``tp.plan`` does.
 Threads
 -------
 The kernels release the GIL, so a worker thread can re-plan while another thread simulates. One
-planner holds mutable state: never call its methods from two threads at once (the caller
-serialises ``update`` and ``plan``, e.g. with a lock or by owning the planner in one thread).
+planner is one mutable search (its costs, queue and values): its public calls (``update``,
+``plan``, ``grid``; ``IncrementalCostToGo``'s ``update``, ``sync``, ``field``) take the
+planner's lock, so two threads that share a planner take turns instead of corrupting it. Two
+planners, or ``tp.plan`` on the planner's map, run concurrently (docs/architecture.md,
+"Threads").
 """
 
 from __future__ import annotations
 
+import functools
 import math
+import threading
 import time
-from typing import Any
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -69,6 +75,20 @@ __all__ = ["INCREMENTAL_METHODS", "IncrementalCostToGo", "IncrementalPlanner"]
 _UNLIMITED = 1 << 62
 _INV_SQRT2 = 1.0 / math.sqrt(2.0)
 _OCT = math.sqrt(2.0) - 1.0
+
+
+_F = TypeVar("_F", bound=Callable[..., Any])
+
+
+def _locked(fn: _F) -> _F:
+    """Run the method under its object's ``_lock`` (module docstring, Threads)."""
+
+    @functools.wraps(fn)
+    def call(self: Any, *args: Any, **kwargs: Any) -> Any:
+        with self._lock:
+            return fn(self, *args, **kwargs)
+
+    return call  # type: ignore[return-value]
 
 
 def _query(method: str, grid: GridMap) -> Query[None]:
@@ -102,7 +122,8 @@ class IncrementalPlanner:
     Notes
     -----
     ``grid`` is an immutable snapshot of the current costs, built on first access after each
-    :meth:`update` (an O(cells) copy). Not thread-safe: see the module docstring.
+    :meth:`update` (an O(cells) copy). Calls from several threads take turns (module
+    docstring, Threads).
 
     Examples
     --------
@@ -138,6 +159,7 @@ class IncrementalPlanner:
             raise InvalidParameter(
                 f"heuristic_weight: the incremental planner needs 1.0 (a consistent heuristic), got {heuristic_weight!r}"
             )
+        self._lock = threading.RLock()
         self._method = method
         self._goal = check_point(goal, "goal")
         self._geometry = grid
@@ -148,6 +170,7 @@ class IncrementalPlanner:
 
     # ------------------------------------------------------------------ properties
     @property
+    @_locked
     def grid(self) -> GridMap:
         """The current map (an immutable snapshot, rebuilt lazily after :meth:`update`)."""
         if self._snapshot is None:
@@ -169,6 +192,7 @@ class IncrementalPlanner:
         return self._w
 
     # ------------------------------------------------------------------ API
+    @_locked
     def update(self, cells: Any, costs: Any) -> int:
         """Change the cost of some cells.
 
@@ -255,6 +279,7 @@ class IncrementalPlanner:
         self._engine.update(flat // nx, flat % nx, c)
         return int(flat.size)
 
+    @_locked
     def plan(self, start: PointLike, *, heading: float = 0.0) -> PlanResult:
         """Plan from ``start`` to the goal on the current map, reusing the previous search.
 
@@ -543,12 +568,14 @@ class IncrementalCostToGo:
         self._engine: _DStarLite = engine
         self._field: np.ndarray | None = None
         self.expansions = 0  # of the last repair (for the re-planner's stats)
+        self._lock = self._inc._lock  # one lock for the field and its planner (reentrant)
 
     @property
     def grid(self) -> GridMap:
         """The map the field is (or will be, on the next read) repaired for."""
         return self._inc.grid
 
+    @_locked
     def update(self, cells: Any, costs: Any) -> int:
         """Change some cells' costs (as :meth:`IncrementalPlanner.update`); returns how many."""
         n = self._inc.update(cells, costs)
@@ -556,6 +583,7 @@ class IncrementalCostToGo:
             self._field = None
         return n
 
+    @_locked
     def sync(self, grid: GridMap) -> int:
         """Make the field's map equal ``grid`` (same shape) by updating the cells that differ."""
         cur = self._inc._cost
@@ -569,6 +597,7 @@ class IncrementalCostToGo:
         return self.update(np.stack([ix, iy], axis=1), grid.cost[iy, ix])
 
     @property
+    @_locked
     def field(self) -> np.ndarray:
         """Cost-to-go per cell, world units, shape (ny, nx), read-only; ``inf`` where the goal is
         unreachable or the cell (or the goal) is lethal."""

@@ -112,8 +112,27 @@ class FieldDStarOptions:
 
 
 # ---------------------------------------------------------------------------- per-map workspace
+def _corner_arrays(grid: GridMap) -> tuple[np.ndarray, np.ndarray]:
+    """``(cell, usable)``: the padded flat cell costs and usable corners of ``grid``, shared by
+    every thread that plans on the map and never written (docs/architecture.md, "Threads")."""
+    ny, nx = grid.shape
+    WN, HN = nx + 3, ny + 3
+    if WN * HN >= 2**31 - 1:
+        raise InvalidMap(
+            f"cost: shape {grid.shape} has too many corners for Field D* (max 2**31 - 1 padded)"
+        )
+    cell = np.full((HN, WN), np.inf)
+    cell[1 : ny + 1, 1 : nx + 1] = grid.cost
+    flat = cell.reshape(-1)
+    return flat, usable_nodes(flat, WN, HN)
+
+
+_CORNERS = WorkspaceCache(_corner_arrays)
+
+
 class _Workspace:
-    """Padded flat arrays of one map (costs, usable nodes) and reusable node buffers.
+    """One thread's node buffers for one map (reused between its queries) and the map's shared
+    padded cell costs and usable nodes.
 
     Nodes and cells share the row stride ``WN = nx + 3`` (:mod:`terrapath._core.field_dstar`).
     """
@@ -127,14 +146,7 @@ class _Workspace:
         self.grid = grid
         self.WN, self.HN = nx + 3, ny + 3
         n = self.WN * self.HN
-        if n >= 2**31 - 1:
-            raise InvalidMap(
-                f"cost: shape {grid.shape} has too many corners for Field D* (max 2**31 - 1 padded)"
-            )
-        cell = np.full((self.HN, self.WN), np.inf)
-        cell[1 : ny + 1, 1 : nx + 1] = grid.cost
-        self.cell = cell.reshape(-1)
-        self.usable = usable_nodes(self.cell, self.WN, self.HN)
+        self.cell, self.usable = _CORNERS.get(grid)
         self.g = np.empty(n, dtype=np.float64)
         self.rhs = np.empty(n, dtype=np.float64)
         self.heap = (

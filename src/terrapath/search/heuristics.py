@@ -15,16 +15,27 @@ import numpy as np
 from .._core.dijkstra import dijkstra_field
 from ..maps.grid import GridMap
 from ..types import PointLike
-from ._common import check_point
-from .astar import workspace
+from ._common import WorkspaceCache, check_point
+from .astar import map_data
 
 if TYPE_CHECKING:
     from .terrain_field import TerrainField
 
 __all__ = ["cost_to_go", "min_pace", "remember_cost_to_go"]
 
-_FIELDS: list[tuple[GridMap, tuple[int, int], np.ndarray]] = []
-_FIELDS_SIZE = 4
+
+def _new_field(grid: GridMap, gx: int, gy: int) -> np.ndarray:
+    """One Dijkstra search from the goal cell ``(gx, gy)`` over A*'s graph (read-only result)."""
+    m = map_data(grid)
+    dist = dijkstra_field(m.hcost, m.mask, m.W, (gy + 1) * m.W + gx + 1)
+    field = grid.cells_to_metres(np.ascontiguousarray(dist.reshape(m.H, m.W)[1:-1, 1:-1]))
+    field.flags.writeable = False
+    return field
+
+
+#: The few most recent fields per (map, goal cell): read-only once built, so shared by every
+#: thread (docs/architecture.md, "Threads").
+_FIELDS = WorkspaceCache(_new_field, size=4)
 
 
 def cost_to_go(grid: GridMap, goal_xy: PointLike) -> np.ndarray:
@@ -57,15 +68,7 @@ def cost_to_go(grid: GridMap, goal_xy: PointLike) -> np.ndarray:
         from ..maps.endpoints import blocked_message
 
         raise GoalBlocked(blocked_message(grid, gxy, "goal", cell=(gx, gy)))
-    for g, cell, field in _FIELDS:
-        if g is grid and cell == (gx, gy):
-            return field
-    ws = workspace(grid)
-    dist = dijkstra_field(ws.hcost, ws.mask, ws.W, ws.flat(gx, gy))
-    field = grid.cells_to_metres(np.ascontiguousarray(dist.reshape(ws.H, ws.W)[1:-1, 1:-1]))
-    field.flags.writeable = False
-    _FIELDS.insert(0, (grid, (gx, gy), field))
-    del _FIELDS[_FIELDS_SIZE:]
+    field: np.ndarray = _FIELDS.get(grid, gx, gy)
     return field
 
 
@@ -84,9 +87,7 @@ def remember_cost_to_go(grid: GridMap, goal_xy: PointLike, field: np.ndarray) ->
         from ..errors import InvalidParameter
 
         raise InvalidParameter(f"field: must have the map's shape {grid.shape}, got {f.shape}")
-    _FIELDS[:] = [e for e in _FIELDS if not (e[0] is grid and e[1] == cell)]
-    _FIELDS.insert(0, (grid, cell, f))
-    del _FIELDS[_FIELDS_SIZE:]
+    _FIELDS.put(grid, (int(cell[0]), int(cell[1])), f)
 
 
 def min_pace(field: TerrainField) -> np.ndarray:

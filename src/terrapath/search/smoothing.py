@@ -10,8 +10,11 @@ raises the path's cost.
 
 Algorithm
 ---------
-1. A* (:func:`terrapath.search.astar.plan_astar`) between the cells of start and goal gives a
-   path through cell centres.
+1. A* (:func:`terrapath.search.astar.plan_astar_canonical`) between the cells of start and goal
+   gives a path through cell centres. It is the A* search that never moves a uniform map on to
+   JPS+: the smoothed path depends on which of the equally cheap grid paths A* returns, and
+   JPS+ breaks those ties differently, so the same query on the same map always gets the same
+   answer, whatever the map served before.
 2. The exact start point is put in front of it and the exact goal point behind it. Each lies in
    (the closed square of) the free cell whose centre it joins, so the joining segment is always
    free; the path then begins at the requested start and ends at the requested goal.
@@ -57,7 +60,7 @@ from ..path.metrics import path_cost
 from ..path.path import Path
 from ..types import PointLike
 from ._common import Query, check_point
-from .astar import AStarOptions, plan_astar
+from .astar import AStarOptions, plan_astar_canonical
 from .result import PlanResult, Status
 from .theta_star import endpoint_in_cells
 
@@ -286,7 +289,7 @@ def plan_astar_smooth(
     g_xy = check_point(goal, "goal")
     sx, sy, six, siy = endpoint_in_cells(grid, s_xy, "start")
     gx, gy, gix, giy = endpoint_in_cells(grid, g_xy, "goal")
-    res = plan_astar(
+    res = plan_astar_canonical(
         grid,
         grid.cell_center(six, siy),
         grid.cell_center(gix, giy),

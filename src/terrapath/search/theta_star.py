@@ -184,8 +184,24 @@ def _corner_range(v: float, hi: int) -> tuple[int, int]:
 
 
 # ---------------------------------------------------------------------------- per-map workspace
+def _padded_cost(grid: GridMap) -> np.ndarray:
+    """The map's cell costs padded by one lethal cell, flat; shared by threads, never written.
+
+    (Not flagged read-only: the kernels are compiled for writable arrays.)
+    """
+    ny, nx = grid.shape
+    pc = np.full((ny + 2, nx + 2), np.inf)
+    pc[1:-1, 1:-1] = grid.cost
+    return pc.reshape(-1)
+
+
+#: Read-only per-map data, shared by every thread (docs/architecture.md, "Threads").
+_PADDED = WorkspaceCache(_padded_cost)
+
+
 class _Workspace(StampedWorkspace):
-    """Padded cell costs of one map and the per-query node buffers, reused between queries."""
+    """One thread's node buffers for one map, reused between its queries, and the map's shared
+    padded costs ``pc``."""
 
     __slots__ = (
         "NC",
@@ -212,9 +228,7 @@ class _Workspace(StampedWorkspace):
             raise InvalidMap(
                 f"cost: shape {grid.shape} has too many corners for Theta* (max 2**31 - 3 padded)"
             )
-        pc = np.full((ny + 2, nx + 2), np.inf)
-        pc[1:-1, 1:-1] = grid.cost
-        self.pc = pc.reshape(-1)
+        self.pc: np.ndarray = _PADDED.get(grid)
         # Untouched pages of np.empty/np.zeros cost no memory, so a short query stays small.
         self.g = np.empty(n, dtype=np.float64)
         self.parent = np.empty(n, dtype=np.int32)
