@@ -201,12 +201,51 @@ def _check_endpoints(
     )
 
 
+def check_reaches(res: PlanResult, grid: GridMap, start: PointLike, goal: PointLike) -> None:
+    """The rule of every status but ``NO_PATH`` / ``TIMEOUT``, checked by :func:`terrapath.plan`
+    for every method: the path starts at the start and ends at the goal.
+
+    An end may instead be the centre of its point's cell (grid A* and the adaptive planner snap
+    the endpoints to their cells), and the goal end may lie within ``stats["goal_tolerance_m"]``
+    where the method reports one (the car-like methods). A result that breaks the rule is a bug,
+    raised (``RuntimeError``) rather than returned as a success.
+    """
+    if res.status not in (Status.EXACT, Status.APPROXIMATE) or res.path is None:
+        return
+    xy = np.asarray(res.path.xy, dtype=np.float64)
+    s, g = check_point(start, "start"), check_point(goal, "goal")
+    slack = 1e-6 + 1e-12 * max(abs(s[0]), abs(s[1]), abs(g[0]), abs(g[1]))
+
+    def off(end: np.ndarray, p: tuple[float, float]) -> float:
+        centre = grid.cell_center(*grid.world_to_cell(p[0], p[1]))
+        return min(
+            math.hypot(end[0] - p[0], end[1] - p[1]),
+            math.hypot(end[0] - centre[0], end[1] - centre[1]),
+        )
+
+    d0 = off(xy[0], s) if len(xy) else math.inf
+    d1 = off(xy[-1], g) if len(xy) else math.inf
+    tol = float(res.stats.get("goal_tolerance_m", 0.0) or 0.0)
+    if d0 <= slack and d1 <= tol + slack:
+        return
+    raise RuntimeError(
+        f"{res.method}: a {res.status.value} path must start at the start and end within "
+        f"{tol:.6g} m of the goal (or at their cells' centres); it starts {d0:.6g} m from the "
+        f"start and ends {d1:.6g} m from the goal (this is a bug in terrapath)"
+    )
+
+
 def check_point(value: Any, what: str) -> tuple[float, float]:
     """``value`` as a finite ``(x, y)`` pair of floats, or :class:`InvalidParameter`."""
     from ..errors import format_value  # one line, plain numbers: never numpy's array(...)
 
     try:
-        x, y = (float(v) for v in value)
+        if isinstance(value, (str, bytes)):
+            raise TypeError("a string is not a point")
+        items = tuple(value)
+        if any(isinstance(v, (str, bytes)) for v in items):
+            raise TypeError("a string is not a coordinate")  # float("1") would accept it
+        x, y = (float(v) for v in items)
     except (TypeError, ValueError):
         raise InvalidParameter(
             f"{what}: must be a pair (x, y) in metres, got {format_value(value)}"

@@ -16,6 +16,7 @@ from ..errors import InvalidParameter
 from ..maps.grid import GridMap
 from ..motion.vehicle import as_vehicle
 from ..types import PointLike
+from ._common import check_reaches
 from .registry import (
     BODY_CHECKING_METHODS,
     CAR_LIKE_METHODS,
@@ -151,6 +152,7 @@ def plan(
     field = terrain_field(grid, vehicle, speed, objective)
     if field is None:
         res = fn(grid, start, goal, opts, heading=h, goal_heading=gh, vehicle=vehicle)
+        check_reaches(res, grid, start, goal)
         return with_drive_time(res, source, vehicle, speed)
     if not record.terrain:
         why = "the time objective" if field.objective == "time" else "a map with an elevation layer"
@@ -160,6 +162,7 @@ def plan(
             f"methods that can: {', '.join(have) or 'none yet'}"
         )
     res = fn(grid, start, goal, opts, heading=h, goal_heading=gh, vehicle=vehicle, terrain=field)
+    check_reaches(res, grid, start, goal)
     return with_drive_time(res, source, vehicle, speed)
 
 
