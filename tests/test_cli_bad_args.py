@@ -171,7 +171,7 @@ ROWS: list[tuple[str, list[str]]] = [
     ("drive seed-field --inflate -1", ["--inflate", "-1"]),
     ("drive seed-field --inflate nan", ["--inflate", "nan"]),
     ("drive seed-field --goal-heading nan", ["--goal-heading"]),
-    ("drive seed-field --crop", ["unrecognized arguments", "--crop"]),
+    ("drive seed-field --crop", ["--crop", "--plot", "--animate"]),
     ("drive seed-field --animate {o}/d.avi", ["--animate", "d.avi", ".gif"]),
     ("drive seed-field --animate {d}/afile/d.gif", ["--animate", "is a file, not a folder"]),
     ("drive seed-field --plot {o}/d.xyz", ["--plot", ".xyz"]),

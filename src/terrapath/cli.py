@@ -61,7 +61,7 @@ def _build_parser() -> _Parser:
     p.add_argument("--version", action="store_true", help="print the version and exit")
     sub = p.add_subparsers(dest="command", parser_class=_Parser)
 
-    def target_args(sp: argparse.ArgumentParser, crop: bool = True) -> None:
+    def target_args(sp: argparse.ArgumentParser) -> None:
         sp.add_argument(
             "scenario",
             metavar="SCENARIO",
@@ -74,13 +74,12 @@ def _build_parser() -> _Parser:
         sp.add_argument(
             "--heading", type=float, metavar="DEG", help="start heading, degrees CCW from east"
         )
-        if crop:  # the drive's plot and animation show the whole map
-            sp.add_argument(
-                "--crop",
-                action="store_true",
-                help="with --plot: show only the mapped area (the cells that are not unknown, or "
-                "not lethal, with a margin) and the start, goal and paths",
-            )
+        sp.add_argument(
+            "--crop",
+            action="store_true",
+            help="with --plot (or drive's --animate): show only the mapped area (the cells that "
+            "are not unknown, or not lethal, with a margin) and the start, goal and paths",
+        )
 
     def vehicle_args(sp: argparse.ArgumentParser, inflate_note: str = "") -> None:
         from terrapath.motion.presets import VEHICLE_PRESETS
@@ -213,7 +212,7 @@ def _build_parser() -> _Parser:
     sv = sub.add_parser(
         "drive", help="drive a scenario, discovering obstacles and re-planning on-line"
     )
-    target_args(sv, crop=False)  # a map file drives with --start/--goal (nothing hidden on it)
+    target_args(sv)  # a map file drives with --start/--goal (nothing hidden on it)
     vehicle_args(
         sv,
         "; the drive's tracking margin (drive.replan.safety_margin_m) is added as without it",
@@ -878,6 +877,10 @@ def _cmd_drive(args: argparse.Namespace) -> int:
 
     if args.animate and FsPath(args.animate).suffix.lower() not in (".gif", ".mp4"):
         raise tp.InvalidParameter(f"--animate: expected a .gif or .mp4 file, got {args.animate!r}")
+    if args.crop and not (args.plot or args.animate):
+        raise _UsageError(
+            "--crop: changes the plot only; give --plot FILE.png or --animate FILE.gif"
+        )
     _check_outputs(args, "plot", "log", "animate")
     scn = _target(args)  # a scenario, or a map file with --start/--goal (and --vehicle...)
     # --inflate: the planning map's radius without the tracking margin (plan's meaning)
@@ -904,9 +907,9 @@ def _cmd_drive(args: argparse.Namespace) -> int:
         from terrapath.viz.animate import animate_drive, plot_drive
 
         if args.plot:
-            viz.save_figure(plot_drive(log, scn), args.plot)
+            viz.save_figure(plot_drive(log, scn, crop=args.crop), args.plot)
         if args.animate:
-            animate_drive(log, scn, args.animate)
+            animate_drive(log, scn, args.animate, crop=args.crop)
     return EXIT_OK if log.reached else EXIT_NO_PATH
 
 
@@ -1064,8 +1067,18 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     from terrapath.demo import run_demo
 
     _check_writable(args.out, "--out", folder=True)
+
+    def first_path(res: Any, after_s: float) -> None:  # before the other methods compile
+        # No drive time here: its speed-profile kernels would compile first on a cold cache.
+        print(
+            f"first path, {after_s:.1f} s after the start: {res.method}: {res.status.value}, "
+            f"cost {res.cost:.3f}, length {res.length:.3f} m, planned in "
+            f"{res.elapsed_s * 1e3:.2f} ms, {res.expansions} expansions",
+            flush=True,
+        )
+
     with _compile_notice():
-        report = run_demo(args.out)
+        report = run_demo(args.out, on_first_path=first_path)
     print(report.table)
     print(f"drive seed-field-hidden (incremental): {report.drive_summary}")
     files = [report.plot, *report.drive_files, report.summary]

@@ -1,7 +1,7 @@
 """The drive-time kernels (``terrapath._core.speed_profile``) against the NumPy form of the rule.
 
 ``timing_reference`` (in tests/) is the vectorised NumPy drive-time profile; the package's kernel
-must give the same numbers -- bit for bit here, since it evaluates the same operations in the
+must give the same numbers -- to the last bits, since it evaluates the same operations in the
 same order -- on random maps (lethal cells, elevation with unknown cells, terrain classes, speed
 tables), random and grid-aligned paths (off the map, on cell edges, with repeated points and
 reversing yaws), and planned paths.
@@ -22,11 +22,22 @@ LIMIT_FIELDS = ("s", "xy", "limit", "terrain", "slope", "curvature", "infeasible
 PROFILE_FIELDS = ("s", "v", "t", "limit", "binding")
 
 
+#: A curvature above this (a radius under a micrometre: a turn on the spot at a cusp or a
+#: repeated point) is compared as infinite. Which of two such samples gets ``inf`` and which a
+#: huge finite value depends on the last bits of a zero-length step, which the compiler and
+#: NumPy's vector maths may round differently; the speed there is zero either way.
+ON_THE_SPOT_1_PER_M = 1e6
+
+
 def _same(a, b, fields):
     for f in fields:
         x, y = np.asarray(getattr(a, f)), np.asarray(getattr(b, f))
         assert x.shape == y.shape, f
-        assert np.allclose(x, y, rtol=0.0, atol=1e-12, equal_nan=True), (f, x, y)
+        if f == "curvature":
+            x, y = (np.where(np.abs(v) > ON_THE_SPOT_1_PER_M, np.inf, v) for v in (x, y))
+        # the same operations in the same order, up to the compiler's contraction of a
+        # multiply-add (LLVM may fuse it): equal to the last bits, relative to the value
+        assert np.allclose(x, y, rtol=1e-12, atol=1e-12, equal_nan=True), (f, x, y)
 
 
 def _case(rng):

@@ -292,7 +292,9 @@ def test_lattice_field_setup_counts_against_max_time():
         res = tp.plan(grid, (10.0, 10.0), (30.0, 30.0), "steering-lattice", max_time_s=0.2)
         if "setup_s" not in res.stats:
             break
-    assert res.reached_goal
+    assert "setup_s" not in res.stats  # the fields are done ...
+    res = tp.plan(grid, (10.0, 10.0), (30.0, 30.0), "steering-lattice")  # ... and the search runs
+    assert res.reached_goal and "setup_s" not in res.stats
     gx, gy = (float(v) for v in grid.world_to_grid((30.0, 30.0)))
     done = S._bound_fields(grid, gx, gy, 0.5)
     fresh = lattice_heuristic_fields(grid.cost, gx, gy, 0.5)

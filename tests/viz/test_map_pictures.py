@@ -144,6 +144,25 @@ def test_crop_keeps_every_mapped_cell_in_view(tb3):
     plt.close(ax.figure)
 
 
+def test_drive_pictures_crop_to_the_mapped_area_and_the_drive(tb3, tmp_path):
+    scn = from_map(tb3, name="tb3", start=(-1.725, -1.025), goal=(1.725, 1.025))
+    scn = scn.with_vehicle(tp.vehicle_preset("turtlebot3"))
+    log = drive(scn, replanner="full", threaded=False, max_time_s=60.0)
+    x0, x1, y0, y1 = mapped_box(tb3)
+    ax = strict(lambda: animate.plot_drive(log, scn, crop=True))
+    try:
+        (a0, a1), (b0, b1) = ax.get_xlim(), ax.get_ylim()
+        assert (a1 - a0) * (b1 - b0) < 0.25 * tb3.size_m[0] * tb3.size_m[1]  # cropped
+        assert a0 <= x0 + 1e-9 and a1 >= x1 - 1e-9 and b0 <= y0 + 1e-9 and b1 >= y1 - 1e-9
+        p = log.poses
+        assert a0 <= p[:, 0].min() and p[:, 0].max() <= a1  # the whole drive stays in view
+        assert b0 <= p[:, 1].min() and p[:, 1].max() <= b1
+    finally:
+        plt.close(ax.figure)
+    gif = animate.animate_drive(log, scn, tmp_path / "d.gif", max_frames=3, crop=True)
+    assert gif.stat().st_size > 0
+
+
 def test_varying_costs_keep_the_colour_bar_and_unknown_is_grey():
     cost = np.linspace(1.0, 5.0, 12 * 20).reshape(12, 20)
     cost[2:4, 2:6] = np.inf

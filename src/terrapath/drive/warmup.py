@@ -14,6 +14,9 @@ Steps (each runs once per process; a repeated call skips the steps already done)
   (:func:`terrapath.search.warmup.warm_method`);
 * ``incremental PLANNER`` -- D* Lite or incremental Field D* through an update and a repair
   (:func:`terrapath.search.warmup.warm_incremental`), for the methods driven ``incremental``;
+* ``plan METHOD (first query)`` -- only :func:`warm_first`: the one tiny query a first plan
+  needs (:func:`terrapath.search.warmup.warm_first_query`), so that ``terrapath demo`` shows
+  its first path before the other methods compile;
 * ``drive METHOD/REPLANNER`` -- a 24 x 24 m drive with a hidden obstacle on the path (one
   re-plan at least), which loads what the simulator itself calls: the footprint and collision
   checks, the path checker, the bicycle model.
@@ -48,6 +51,7 @@ __all__ = [
     "WarmupStep",
     "pending_kernels",
     "report_progress",
+    "warm_first",
     "warm_for_drive",
     "warm_up",
     "warmup_history",
@@ -443,9 +447,18 @@ def warm_up(
         return WarmupReport()
 
     with _LOCK:
+        steps = _plan_steps(methods, drive, replanners, incremental, options, terrain)
+        return _run_steps(steps, progress)
+
+
+def _run_steps(
+    steps: Sequence[tuple[tuple[str, ...], str, Callable[[], list[str]], list[str]]],
+    progress: Progress | None,
+) -> WarmupReport:
+    """Run the steps this process has not run yet, reporting progress when something is cold."""
+    with _LOCK:
         _STATE.active = True
         try:
-            steps = _plan_steps(methods, drive, replanners, incremental, options, terrain)
             todo = [s for s in steps if s[0] not in _DONE]
             skipped = tuple(s[1] for s in steps if s[0] in _DONE)
             cold = _cold(todo) if todo else ()
@@ -476,6 +489,52 @@ def warm_up(
             return WarmupReport(tuple(done), cold, skipped)
         finally:
             _STATE.active = False
+
+
+def warm_first(
+    method: str,
+    options: Mapping[str, Any] | None = None,
+    *,
+    uniform: bool = False,
+    terrain: bool = False,
+    vehicle: Any = None,
+    progress: Progress | None = None,
+) -> WarmupReport:
+    """Compile (or load) only what one plan of ``method`` calls, so that a first path comes early.
+
+    One step, ``"plan METHOD (first query)"``: the tiny query of
+    :func:`terrapath.search.warmup.warm_first_query` (a map of varied cost, of one cost when
+    ``uniform``, with elevation when ``terrain``; the caller's ``options`` and ``vehicle``).
+    ``terrapath demo`` plans its first path after this and warms everything else
+    (:func:`warm_up`) afterwards: on a fresh install the first path comes after one method's
+    kernels compiled, not all of them. Progress is reported as by :func:`warm_up` (only when
+    the method's kernels are cold). A later :func:`warm_up` of the method still runs its full
+    ``plan`` step (the kernels this one loaded are then warm).
+
+    Examples
+    --------
+    >>> rep = warm_first("astar")
+    >>> rep.problems
+    ()
+    """
+    if getattr(_STATE, "active", False) or not search_warmup.jit_enabled():
+        return WarmupReport()
+    get_method(method)  # InvalidParameter naming the method and the known ones
+    tag = " +terrain" if terrain else ""  # the name ends so: the terrain kernels count as cold
+    step = (
+        ("first", method, _options_key(options), str(uniform and not terrain), tag),
+        f"plan {method} (first query){tag}",
+        functools.partial(
+            search_warmup.warm_first_query,
+            method,
+            options,
+            uniform=uniform,
+            terrain=terrain,
+            vehicle=vehicle,
+        ),
+        [search_warmup.module_of_method(method)],
+    )
+    return _run_steps([step], progress)
 
 
 def warm_for_drive(

@@ -36,6 +36,7 @@ __all__ = [
     "kernels_of",
     "module_of_method",
     "tiny_map",
+    "warm_first_query",
     "warm_incremental",
     "warm_method",
     "warm_path_checks",
@@ -239,9 +240,49 @@ def warm_method(
             uniform = tiny_map(uniform=True)
             prepare_jps(uniform)  # JPS+ jump table and landmarks, built on demand on big maps
             plan(uniform, TINY_START, TINY_GOAL, method)
+            weighted = tiny_map()
+            prepare_jps(weighted)  # the landmark fields of weighted maps (A* with ALT)
+            plan(weighted, TINY_START, TINY_GOAL, method)
         except Exception as exc:
             problems.append(f"astar JPS+: {type(exc).__name__}: {exc}")
     return problems
+
+
+def warm_first_query(
+    method: str,
+    options: Mapping[str, Any] | Any | None = None,
+    *,
+    uniform: bool = False,
+    terrain: bool = False,
+    vehicle: Any = None,
+) -> list[str]:
+    """Plan one tiny query of ``method``, like the real one, so that only its kernels load now.
+
+    The query :func:`warm_method` starts with, alone: the method's kernels for a map of varied
+    cost (of one cost when ``uniform``: A*'s jump points; with an ``elevation`` layer when
+    ``terrain``) and the caller's ``options`` -- what a first plan calls, not every variant
+    the method has. The first planned path can then come before the rest compiles
+    (:func:`terrapath.drive.warmup.warm_first`, ``terrapath demo``). Returns the failures as
+    :func:`warm_method` does.
+
+    >>> warm_first_query("astar")
+    []
+    """
+    get_method(method)  # an unknown name raises InvalidParameter here
+    grid = tiny_map(uniform=uniform and not terrain, elevation=terrain)
+    try:
+        plan(
+            grid,
+            TINY_START,
+            TINY_GOAL,
+            method,
+            heading=0.0,
+            vehicle=vehicle,
+            options=dict(options) if isinstance(options, Mapping) else options,
+        )
+    except Exception as exc:  # warm-up only
+        return [f"{method} {options!r} (first query): {type(exc).__name__}: {exc}"]
+    return []
 
 
 def _grow_hybrid() -> None:

@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import InvalidParameter
-from .plot import axes_or_new, plot_map, plot_paths, pyplot
+from .plot import axes_or_new, plot_map, plot_paths, pyplot, widen_limits
 
 if TYPE_CHECKING:
     from ..drive.log import DriveLog
@@ -112,8 +112,23 @@ def _legend_entries(ax: Any, *, hidden: bool, moving: bool) -> None:
         ax.plot([], [], color=MOVING_COLOR, lw=2.0, label="moving obstacle (fading track)")
 
 
+def _crop_to_drive(ax: Any, log: DriveLog, scenario: Scenario) -> None:
+    """After ``plot_map(..., crop=...)``: widen the mapped area to hold the start, the goal,
+    the driven poses and every path followed."""
+    pts = [np.asarray(scenario.start, float)[None, :2], np.asarray(scenario.goal, float)[None, :2]]
+    if len(log.poses):
+        pts.append(np.asarray(log.poses, float)[:, :2])
+    pts += [np.asarray(xy, float)[:, :2] for _, xy in log.paths]
+    widen_limits(ax, np.vstack(pts), pad=0.03 * max(scenario.grid.size_m))
+
+
 def plot_drive(
-    log: DriveLog, scenario: Scenario, ax: Any = None, *, title: str | None = None
+    log: DriveLog,
+    scenario: Scenario,
+    ax: Any = None,
+    *,
+    title: str | None = None,
+    crop: bool | float = False,
 ) -> Any:
     """Static view of a drive: final known map, trajectory, paths followed, re-plan points.
 
@@ -127,6 +142,9 @@ def plot_drive(
     log : DriveLog
     scenario : Scenario
     ax : matplotlib Axes, optional
+    crop : bool or float
+        Show only the mapped area (see :func:`~terrapath.viz.plot_map`), widened to hold the
+        start, the goal, the driven line and the paths.
 
     Returns
     -------
@@ -143,7 +161,9 @@ def plot_drive(
     known_lethal = np.isinf(_known_at(scenario, log, np.inf))
     static_true = _static_lethal_at(scenario, log, np.inf)
     moving = moving_obstacles_of(scenario)
-    plot_map(grid, ax=ax, terrain=scenario.terrain, colorbar=False, legend=False)
+    plot_map(grid, ax=ax, terrain=scenario.terrain, colorbar=False, legend=False, crop=crop)
+    if crop is not False:
+        _crop_to_drive(ax, log, scenario)
     moving_now = rasterize_all(grid, [m.at(t_end) for m in moving]) if moving else None
     ax.imshow(
         _overlay(
@@ -201,6 +221,7 @@ def animate_drive(
     max_frames: int = 150,
     dpi: int = 80,
     sensor: Any = None,
+    crop: bool | float = False,
 ) -> FsPath:
     """Write an animation of a drive to ``path`` (``.gif``, or ``.mp4`` with ffmpeg).
 
@@ -219,6 +240,8 @@ def animate_drive(
     dpi : int, default 80
     sensor : SensorOptions or mapping, optional
         The sensor cone drawn; default: the options recorded in the log.
+    crop : bool or float
+        As :func:`plot_drive`'s: the mapped area, the start, the goal and the drive only.
 
     Returns
     -------
@@ -269,7 +292,9 @@ def animate_drive(
     fig, ax = plt.subplots(figsize=(5.4, 6.0))
     # The static map exactly as the PNGs draw it (plot_map: colours, relief, obstacle fields),
     # drawn once; each frame draws only the moving artists over it (blitting).
-    plot_map(grid, ax=ax, terrain=scenario.terrain, colorbar=False, legend=False)
+    plot_map(grid, ax=ax, terrain=scenario.terrain, colorbar=False, legend=False, crop=crop)
+    if crop is not False:
+        _crop_to_drive(ax, log, scenario)
     no_cells = np.zeros(grid.shape, dtype=bool)
     ov = ax.imshow(
         _overlay(grid, grid.lethal, grid.lethal, no_cells),

@@ -137,7 +137,7 @@ def _mask_image(mask: np.ndarray, color: str, alpha: float = 1.0) -> np.ndarray:
     return img
 
 
-def _widen_limits(ax: Any, xy: np.ndarray, pad: float) -> None:
+def widen_limits(ax: Any, xy: np.ndarray, pad: float) -> None:
     """Widen the axes' limits to hold the points ``xy`` (K, 2), ``pad`` metres around them."""
     x0, x1 = ax.get_xlim()
     y0, y1 = ax.get_ylim()
@@ -458,7 +458,7 @@ def plot_scenario(
             for p in (paths or {}).values()
             if p is not None
         ]
-        _widen_limits(ax, np.vstack(pts), pad=0.03 * max(scenario.grid.size_m))
+        widen_limits(ax, np.vstack(pts), pad=0.03 * max(scenario.grid.size_m))
     sx, sy = scenario.start
     x0, x1 = ax.get_xlim()
     y0, y1 = ax.get_ylim()
