@@ -723,3 +723,26 @@ def reference_grid_dijkstra(
     ).tocsr()
     d = dijkstra(m, directed=True, indices=idx[start[1], start[0]])
     return float(d[idx[goal[1], goal[0]]])
+
+
+def raw_pgm(path: str | os.PathLike[str]) -> np.ndarray:
+    """An 8-bit P5 (PGM) raster, row 0 at the top: a parser of its own, for the ROS map oracles."""
+    with open(path, "rb") as f:
+        data = f.read()
+    assert data[:2] == b"P5"
+    fields: list[int] = []
+    pos = 2
+    while len(fields) < 3:
+        while data[pos : pos + 1].isspace():
+            pos += 1
+        if data[pos : pos + 1] == b"#":
+            pos = data.index(b"\n", pos) + 1
+            continue
+        end = pos
+        while not data[end : end + 1].isspace():
+            end += 1
+        fields.append(int(data[pos:end]))
+        pos = end
+    w, h, maxval = fields
+    assert maxval == 255
+    return np.frombuffer(data[pos + 1 : pos + 1 + w * h], dtype=np.uint8).reshape(h, w)

@@ -26,6 +26,7 @@ import yaml
 from scipy.spatial import cKDTree
 
 import terrapath as tp
+from reference import raw_pgm
 from terrapath.scenarios import from_map
 
 DATA = Path(__file__).resolve().parent.parent / "data" / "ros"
@@ -48,31 +49,9 @@ REPLANNERS = ("local", "full", "incremental") if FULL else (None,)
 
 
 # ---------------------------------------------------------------------- the independent oracle
-def _raw_pgm(path: Path) -> np.ndarray:
-    """An 8-bit P5 raster, row 0 at the top (a parser of its own)."""
-    data = path.read_bytes()
-    assert data[:2] == b"P5"
-    fields: list[int] = []
-    pos = 2
-    while len(fields) < 3:
-        while data[pos : pos + 1].isspace():
-            pos += 1
-        if data[pos : pos + 1] == b"#":
-            pos = data.index(b"\n", pos) + 1
-            continue
-        end = pos
-        while not data[end : end + 1].isspace():
-            end += 1
-        fields.append(int(data[pos:end]))
-        pos = end
-    w, h, maxval = fields
-    assert maxval == 255
-    return np.frombuffer(data[pos + 1 : pos + 1 + w * h], dtype=np.uint8).reshape(h, w)
-
-
 def _raw_image(path: Path) -> np.ndarray:
     if path.suffix == ".pgm":
-        return _raw_pgm(path)
+        return raw_pgm(path)
     from PIL import Image
 
     with Image.open(path) as im:

@@ -20,6 +20,7 @@ import yaml
 from scipy.spatial import cKDTree
 
 import terrapath as tp
+from reference import raw_pgm
 from terrapath.errors import GoalBlocked, InvalidMap, OutOfBounds, StartBlocked
 from terrapath.maps.endpoints import format_m, format_xy
 
@@ -35,32 +36,10 @@ CASES = [
 
 
 # ---------------------------------------------------------------------- the independent oracle
-def _raw_pgm(path: Path) -> np.ndarray:
-    """The 8-bit P5 raster, row 0 at the top (a parser of its own, for the oracle)."""
-    data = path.read_bytes()
-    assert data[:2] == b"P5"
-    fields: list[int] = []
-    pos = 2
-    while len(fields) < 3:
-        while data[pos : pos + 1].isspace():
-            pos += 1
-        if data[pos : pos + 1] == b"#":
-            pos = data.index(b"\n", pos) + 1
-            continue
-        end = pos
-        while not data[end : end + 1].isspace():
-            end += 1
-        fields.append(int(data[pos:end]))
-        pos = end
-    w, h, maxval = fields
-    assert maxval == 255
-    return np.frombuffer(data[pos + 1 : pos + 1 + w * h], dtype=np.uint8).reshape(h, w)
-
-
 def _occupied_squares(yaml_path: Path) -> tuple[np.ndarray, float]:
     """South-west corners (world metres) of the occupied pixels, and the pixel size."""
     doc = yaml.safe_load(yaml_path.read_text())
-    pix = _raw_pgm(yaml_path.parent / doc["image"]).astype(np.float64)
+    pix = raw_pgm(yaml_path.parent / doc["image"]).astype(np.float64)
     occ = pix / 255.0 if doc.get("negate", 0) else 1.0 - pix / 255.0
     occupied = occ > float(doc["occupied_thresh"])
     rows, cols = np.nonzero(occupied)
@@ -101,7 +80,7 @@ def test_real_map_loads_as_nav2_reads_it(name: str, start, goal) -> None:
     path = DATA / name
     grid = tp.load_map(path)
     doc = yaml.safe_load(path.read_text())
-    pix = _raw_pgm(path.parent / doc["image"])
+    pix = raw_pgm(path.parent / doc["image"])
     assert grid.shape == pix.shape
     assert grid.resolution == doc["resolution"]
     assert grid.origin == (doc["origin"][0], doc["origin"][1])

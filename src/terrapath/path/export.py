@@ -27,7 +27,7 @@ from typing import Any
 from ..errors import InvalidParameter
 from .path import Path
 
-__all__ = ["PATH_FORMATS", "save_path"]
+__all__ = ["PATH_FORMATS", "path_geojson", "save_path"]
 
 PATH_FORMATS = (".csv", ".geojson", ".json")
 
@@ -100,6 +100,47 @@ def _umask() -> int:
     return umask
 
 
+def path_geojson(
+    path: Path, crs: str | None = None, properties: dict[str, Any] | None = None
+) -> dict[str, Any]:
+    """``path`` as a GeoJSON ``FeatureCollection`` of one ``LineString``.
+
+    With the map's ``crs`` the coordinates are WGS84 ``[lon, lat]`` (RFC 7946) and the map's
+    metres stay in the properties (``xy_m``); without one they are the map's metres, and the
+    properties say so. ``properties`` (e.g. the plan's summary) come first; the yaws and
+    directions follow.
+    """
+    xy = path.xy.tolist()
+    if crs:
+        from ..maps.geo import to_lonlat
+
+        lon, lat = to_lonlat(crs, path.xy[:, 0], path.xy[:, 1])
+        coords: list[Any] = [[float(a), float(b)] for a, b in zip(lon, lat, strict=True)]
+        frame: dict[str, Any] = {
+            "coordinates": "WGS84 longitude, latitude in degrees (RFC 7946)",
+            "map_crs": crs,
+            "xy_m": xy,
+        }
+    else:
+        coords = xy
+        frame = {"coordinates": "metres in the map frame (no CRS)"}
+    return {
+        "type": "FeatureCollection",
+        "features": [
+            {
+                "type": "Feature",
+                "geometry": {"type": "LineString", "coordinates": coords},
+                "properties": {
+                    **(properties or {}),
+                    **frame,
+                    "yaw_rad": path.yaw.tolist(),
+                    "direction": path.direction.tolist(),
+                },
+            }
+        ],
+    }
+
+
 def save_path(
     path: Path, filename: str | os.PathLike[str], *, result: Any = None, crs: str | None = None
 ) -> FsPath:
@@ -135,35 +176,7 @@ def save_path(
             buf.write(f"{x!r},{y!r},{a!r},{d}\n")
         text = buf.getvalue()
     elif ext == ".geojson":
-        if crs:  # RFC 7946: WGS84 [lon, lat]; the map's metres stay in the properties
-            from ..maps.geo import to_lonlat
-
-            lon, lat = to_lonlat(crs, path.xy[:, 0], path.xy[:, 1])
-            coords: list[Any] = [[float(a), float(b)] for a, b in zip(lon, lat, strict=True)]
-            frame: dict[str, Any] = {
-                "coordinates": "WGS84 longitude, latitude in degrees (RFC 7946)",
-                "map_crs": crs,
-                "xy_m": xy,
-            }
-        else:
-            coords = xy
-            frame = {"coordinates": "metres in the map frame (no CRS)"}
-        doc: dict[str, Any] = {
-            "type": "FeatureCollection",
-            "features": [
-                {
-                    "type": "Feature",
-                    "geometry": {"type": "LineString", "coordinates": coords},
-                    "properties": {
-                        **_summary(result),
-                        **frame,
-                        "yaw_rad": path.yaw.tolist(),
-                        "direction": path.direction.tolist(),
-                    },
-                }
-            ],
-        }
-        text = json.dumps(doc)
+        text = json.dumps(path_geojson(path, crs, _summary(result)))
     else:
         text = json.dumps(
             {

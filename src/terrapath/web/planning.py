@@ -68,37 +68,11 @@ def _num(v: float) -> float | None:
 
 
 def geojson(path: Any, crs: str | None, properties: dict[str, Any]) -> dict[str, Any]:
-    """A path as a GeoJSON ``FeatureCollection`` with one ``LineString`` (as ``--out x.geojson``:
+    """A path as ``--out x.geojson`` writes it (:func:`terrapath.path.export.path_geojson`:
     WGS84 longitude/latitude for a map with a CRS, else the map's metres)."""
-    xy = [[round(float(x), 4), round(float(y), 4)] for x, y in path.xy]
-    if crs:
-        from ..maps.geo import to_lonlat
+    from ..path.export import path_geojson
 
-        lon, lat = to_lonlat(crs, path.xy[:, 0], path.xy[:, 1])
-        coords: list[Any] = [[float(a), float(b)] for a, b in zip(lon, lat, strict=True)]
-        frame: dict[str, Any] = {
-            "coordinates": "WGS84 longitude, latitude in degrees (RFC 7946)",
-            "map_crs": crs,
-            "xy_m": xy,
-        }
-    else:
-        coords = xy
-        frame = {"coordinates": "metres in the map frame (no CRS)"}
-    return {
-        "type": "FeatureCollection",
-        "features": [
-            {
-                "type": "Feature",
-                "geometry": {"type": "LineString", "coordinates": coords},
-                "properties": {
-                    **properties,
-                    **frame,
-                    "yaw_rad": [round(float(a), 5) for a in path.yaw],
-                    "direction": [int(d) for d in path.direction],
-                },
-            }
-        ],
-    }
+    return path_geojson(path, crs, properties)
 
 
 def summary(res: Any) -> dict[str, Any]:
