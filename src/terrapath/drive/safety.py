@@ -70,6 +70,8 @@ class SafetyMonitor:
         self.braking = False
         self.stopping = False
         self.recovery_left = 0.0
+        #: steering (rad) of the back-up under way: the tracker's mirrored, 0 for straight
+        self.backup_steer = 0.0
         # Recovery manoeuvres at one place (a new series once the vehicle drove on).
         self.recovery = RecoveryBudget(
             opts.max_recoveries, 2.0 * opts.recovery_backup_m + vehicle.length_m
@@ -181,7 +183,7 @@ class SafetyMonitor:
         self.recovery_left = self.opts.recovery_backup_m
 
     def back_up_or_give_up(self, pose: tuple[float, float, float]) -> bool:
-        """Stopped in front of a known obstacle: back up straight, then re-plan (a recovery
+        """Stopped in front of a known obstacle: back up (steered as the session says), then re-plan (a recovery
         behaviour, like nav2's BackUp; event ``recovery``) -- True --, or, after
         ``max_recoveries``, set :attr:`stuck` -- False."""
         if not self.recovery.available():

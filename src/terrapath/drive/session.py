@@ -1055,7 +1055,17 @@ class DriveSession:
         target = self.speed.target(self.pose, self.track, cmd.s_near, cmd.speed_cap_mps)
         decel = self.speed.decel_mps2
         stop = (cmd.steer_rad, 0.0, o.failsafe_decel_mps2, cmd.cross_track_m)
-        back = (0.0, -o.recovery_speed_mps, o.failsafe_decel_mps2, cmd.cross_track_m)
+        # A recovery back-up reverses with the tracker's steering mirrored (the start of a
+        # three-point turn: each forward try and back-up turn the same way), or straight while a
+        # moving obstacle is tracked (the back-up checks of _MovingObstacleMonitor are straight).
+        straight = bool(self.moving.tracker.tracks)
+        back = (
+            0.0 if straight else sf.backup_steer,
+            -o.recovery_speed_mps,
+            o.failsafe_decel_mps2,
+            cmd.cross_track_m,
+        )
+        turn = (0.0 if straight else -cmd.steer_rad, *back[1:])
         if self.in_contact:  # a moving obstacle touches the body: stay still until it has gone
             if sf.recovery_left > 0.0:  # and never resume a back-up towards where it went
                 sf.recovery_left = 0.0
@@ -1069,7 +1079,10 @@ class DriveSession:
             return stop
         if sf.recover_for is not None:
             # A failed re-plan from this pose: stop, then back up and re-plan.
-            return back if self.back_up_for_replan() else stop
+            if not self.back_up_for_replan():
+                return stop
+            sf.backup_steer = turn[0]
+            return turn
         cap = self.keep_clear_of_moving(cmd.s_near)
         if cap is not None:
             if (
@@ -1079,8 +1092,9 @@ class DriveSession:
                 and self.moving.should_back_away(self.t, self.pose, self.vehicle)
             ):
                 # Standing in the obstacle's way: back out of it (not counted as a recovery).
-                sf.evade(self.pose)
-                return back
+                sf.evade(self.pose)  # straight back (the moving obstacle is tracked)
+                sf.backup_steer = 0.0
+                return (0.0, *back[1:])
             if cap <= 0.0:
                 target, decel = 0.0, o.failsafe_decel_mps2
             else:
@@ -1088,11 +1102,12 @@ class DriveSession:
         if self.emergency():
             # Held for a moving obstacle: wait for it to pass rather than back up.
             if self.v < self.speed.floor_mps and self.pending is None and cap is None:
-                # Stopped and still unable to go on: back up straight, then re-plan (a recovery
+                # Stopped and still unable to go on: back up (turning), then re-plan (a recovery
                 # behaviour, like nav2's BackUp); give up after max_recoveries.
                 if sf.back_up_or_give_up(self.pose):
                     self.v = 0.0
-                    return back
+                    sf.backup_steer = turn[0]
+                    return turn
             if sf.emergency_stop(self.v) and self.pending is None:
                 self.request("emergency", cmd.s_near)
             return stop

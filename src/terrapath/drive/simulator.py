@@ -458,10 +458,11 @@ class _Drive:
         wb = self.vehicle.wheelbase_m
         start, t0 = self.pose, self.t
         if target < 0.0:
-            # Recovery: reverse straight at constant low speed while the known map allows it.
+            # Recovery: reverse at constant low speed (straight, or at the commanded steering of
+            # a recovery's turn) while the known map allows it.
             dist = min(-target * duration, s.recovery_left)
             n = self._n_sub(dist)
-            poses = [bicycle_step(start, 0.0, -dist * k / n, wb) for k in range(1, n + 1)]
+            poses = [bicycle_step(start, steer, -dist * k / n, wb) for k in range(1, n + 1)]
             if dist <= 0.0 or any(s.reverse_blocked(p) for p in poses):
                 s.recovery_left = 0.0
             else:
