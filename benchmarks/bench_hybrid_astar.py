@@ -8,13 +8,21 @@
 
 Every query is planned cold for the heuristic (a new goal: the lazy backward search starts from
 scratch) with the default options (Dubins, 72 headings, analytic expansion, smoothing) unless
-``--reverse`` / ``--no-smooth`` are given; the table gives the median and 90th percentile
+``--reverse`` / ``--no-smooth`` are given; the table gives the median, 90th percentile and worst
 planning time over the queries (each the best of ``--repeat`` runs with the caches of that goal
-cleared), expansions, and the share of queries that reached the goal.
+cleared), expansions, the summed curve length and the share of queries that reached the goal.
+
+``--compare`` also runs the previous defaults (``obstacle_heuristic="lazy"``: the lazy
+backward search resumed for every cell; ``analytic_all_words=False``: a shot tries only the
+shortest Dubins curve) on the same queries, alternating old and new query by query, and prints
+the new / old ratios (the other changes of that work, the clearance shortcut, the tie-broken
+backward search and the coarse shot check, are not options and speed up both). The goal line
+is issue 15's for ``nav2-384``: median <= 5 ms, p90 <= 30 ms, worst <= 150 ms.
 
 Usage::
 
-    python benchmarks/bench_hybrid_astar.py [--queries N] [--repeat K] [--reverse] [--no-smooth] [--map NAME]
+    python benchmarks/bench_hybrid_astar.py [--queries N] [--repeat K] [--reverse] [--no-smooth]
+        [--map NAME] [--compare]
 """
 
 from __future__ import annotations
@@ -24,6 +32,7 @@ import math
 import platform
 import statistics
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -34,6 +43,8 @@ from terrapath.search import hybrid_astar as H
 from terrapath.search.hybrid_astar import HybridAStarOptions, plan_hybrid_astar
 
 CAR = Vehicle()
+#: issue 15's goals for nav2-384, ms
+GOALS = {"median_ms": 5.0, "p90_ms": 30.0, "worst_ms": 150.0}
 
 
 def nav2_like_map() -> GridMap:
@@ -86,30 +97,45 @@ def queries(grid: GridMap, n: int, dmin: float, dmax: float, seed: int) -> list[
     return out
 
 
-def run(name: str, grid: GridMap, qs: list[tuple], opts: HybridAStarOptions, repeat: int) -> dict:
-    plan_hybrid_astar(
-        grid, qs[0][0], qs[0][1], opts, heading=qs[0][2], goal_heading=qs[0][3]
-    )  # warm-up (JIT)
-    times, exps, reached = [], [], 0
-    for s, g, hs, hg in qs:
-        best = math.inf
-        for _ in range(repeat):
-            H._BACKWARD.clear()  # cold heuristic: a new goal each time
-            t = time.perf_counter()
-            res = plan_hybrid_astar(grid, s, g, opts, heading=hs, goal_heading=hg)
-            best = min(best, time.perf_counter() - t)
-        times.append(best)
-        exps.append(res.expansions)
-        reached += res.reached_goal
-    times.sort()
-    return {
-        "map": name,
-        "queries": len(qs),
-        "median_ms": 1e3 * statistics.median(times),
-        "p90_ms": 1e3 * times[int(0.9 * (len(times) - 1))],
-        "median_expansions": statistics.median(exps),
-        "reached": reached,
+def run(
+    name: str, grid: GridMap, qs: list[tuple], variants: dict[str, HybridAStarOptions], repeat: int
+) -> dict[str, dict]:
+    """Every variant on every query, alternating variants query by query (a loaded machine
+    slows them alike); the row of each variant."""
+    for opts in variants.values():  # warm-up (JIT, tables, clearance)
+        for s, g, hs, hg in qs[:2]:
+            plan_hybrid_astar(grid, s, g, opts, heading=hs, goal_heading=hg)
+    acc: dict[str, dict[str, list]] = {
+        v: {"times": [], "exps": [], "length": [], "reached": []} for v in variants
     }
+    for s, g, hs, hg in qs:
+        for v, opts in variants.items():
+            best = math.inf
+            for _ in range(repeat):
+                H._BACKWARD.clear()  # cold heuristic: a new goal each time
+                t = time.perf_counter()
+                res = plan_hybrid_astar(grid, s, g, opts, heading=hs, goal_heading=hg)
+                best = min(best, time.perf_counter() - t)
+            a = acc[v]
+            a["times"].append(best)
+            a["exps"].append(res.expansions)
+            a["length"].append(res.stats.get("curve_length_m", math.nan))
+            a["reached"].append(res.reached_goal)
+    rows = {}
+    for v, a in acc.items():
+        times = sorted(a["times"])
+        rows[v] = {
+            "map": name,
+            "variant": v,
+            "queries": len(qs),
+            "median_ms": 1e3 * statistics.median(times),
+            "p90_ms": 1e3 * times[int(0.9 * (len(times) - 1))],
+            "worst_ms": 1e3 * times[-1],
+            "median_expansions": statistics.median(a["exps"]),
+            "length_m": sum(a["length"]),
+            "reached": sum(a["reached"]),
+        }
+    return rows
 
 
 def main() -> None:
@@ -119,38 +145,57 @@ def main() -> None:
     ap.add_argument("--reverse", action="store_true", help="Reeds-Shepp (reverse allowed)")
     ap.add_argument("--no-smooth", action="store_true")
     ap.add_argument("--map", choices=["nav2-384", "km-0.5", "all"], default="all")
+    ap.add_argument(
+        "--compare", action="store_true", help="also the previous defaults, and new / old ratios"
+    )
     args = ap.parse_args()
     opts = HybridAStarOptions(
         motion_model="reeds-shepp" if args.reverse else "dubins", smooth=not args.no_smooth
     )
+    variants = {"new": opts}
+    if args.compare:
+        variants["old"] = replace(opts, obstacle_heuristic="lazy", analytic_all_words=False)
     print(
-        f"# hybrid-astar, {opts.motion_model}, smooth={opts.smooth}; {platform.processor() or platform.machine()}, "
-        f"python {platform.python_version()}"
+        f"# hybrid-astar, {opts.motion_model}, smooth={opts.smooth}; "
+        f"{platform.processor() or platform.machine()}, python {platform.python_version()}"
     )
-    rows = []
+    tables = []
     if args.map in ("nav2-384", "all"):
         g = nav2_like_map()
-        rows.append(
-            run("nav2-384 (0.25 m)", g, queries(g, args.queries, 40.0, 90.0, 7), opts, args.repeat)
-        )
+        qs = queries(g, args.queries, 40.0, 90.0, 7)
+        tables.append(run("nav2-384 (0.25 m)", g, qs, variants, args.repeat))
     if args.map in ("km-0.5", "all"):
         g = km_map()
-        rows.append(
-            run(
-                "km-0.5 (2000^2, 500 m)",
-                g,
-                queries(g, args.queries, 499.0, 501.0, 11),
-                opts,
-                args.repeat,
+        qs = queries(g, args.queries, 499.0, 501.0, 11)
+        tables.append(run("km-0.5 (2000^2, 500 m)", g, qs, variants, args.repeat))
+    print(
+        "| map | variant | queries | median ms | p90 ms | worst ms | median expansions "
+        "| length m | reached |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|")
+    for rows in tables:
+        for r in rows.values():
+            print(
+                f"| {r['map']} | {r['variant']} | {r['queries']} | {r['median_ms']:.2f} | "
+                f"{r['p90_ms']:.2f} | {r['worst_ms']:.1f} | {r['median_expansions']:.0f} | "
+                f"{r['length_m']:.1f} | {r['reached']}/{r['queries']} |"
             )
-        )
-    print("| map | queries | median ms | p90 ms | median expansions | reached |")
-    print("|---|---|---|---|---|---|")
-    for r in rows:
-        print(
-            f"| {r['map']} | {r['queries']} | {r['median_ms']:.2f} | {r['p90_ms']:.2f} | "
-            f"{r['median_expansions']:.0f} | {r['reached']}/{r['queries']} |"
-        )
+    for rows in tables:
+        new = rows["new"]
+        if new["map"].startswith("nav2"):
+            verdict = ", ".join(
+                f"{k[:-3]} {new[k]:.2f} ms {'<=' if new[k] <= v else '>'} {v:g}"
+                for k, v in GOALS.items()
+            )
+            print(f"# {new['map']} against issue 15's goals: {verdict}")
+        if "old" in rows:
+            old = rows["old"]
+            ratios = ", ".join(
+                f"{k[:-3]} {new[k] / old[k]:.3f}" for k in ("median_ms", "p90_ms", "worst_ms")
+            )
+            print(
+                f"# {new['map']} new / old: {ratios}; length {new['length_m'] / old['length_m']:.3f}"
+            )
 
 
 if __name__ == "__main__":

@@ -396,3 +396,183 @@ def test_runs_without_jit(run_without_jit):
         "print('ok')\n"
     )
     assert "ok" in run_without_jit(code, timeout_s=240)
+
+
+# ------------------------------------------------------------------------------ tail latency
+def _nav2_like_map():
+    """benchmarks/bench_hybrid_astar.py's nav2-384 map: 384 x 384 at 0.25 m, five lethal blocks."""
+    n = 384
+    cost = np.ones((n, n))
+    cost[n // 2 - 48 : n // 2 + 48, n // 2 - 48 : n // 2 + 48] = np.inf
+    for cx, cy, h in ((70, 80, 14), (300, 90, 20), (90, 300, 18), (290, 310, 12)):
+        cost[cy - h : cy + h, cx - h : cx + h] = np.inf
+    return GridMap(cost, resolution=0.25)
+
+
+def test_dubins_words_reach_the_goal_and_bound_every_shot():
+    """Every word the shots try ends on the goal pose, and none is shorter than the exact Dubins
+    distance (the curve term of the heuristic stays a lower bound of every shot)."""
+    from terrapath._core import curves as C
+
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        a, b = _random_pose(rng, -10.0, 10.0), _random_pose(rng, -10.0, 10.0)
+        total, tpq = C.dubins_words(*a, *b, R)
+        exact = dubins_distance(a, b, R)
+        finite = np.isfinite(total)
+        assert finite.any()
+        assert R * total[finite].min() == pytest.approx(exact, rel=1e-9, abs=1e-9)
+        for w in np.flatnonzero(finite):
+            poses, length = C.dubins_word_sample(*a, tpq[w], int(w), R, 0.05)
+            assert length >= exact - 1e-9
+            assert np.allclose(poses[-1, :2], b[:2], atol=1e-6)
+            assert abs(math.remainder(poses[-1, 2] - b[2], 2 * math.pi)) < 1e-6
+
+
+def test_bounded_grid_term_is_a_lower_bound_of_the_cost_to_go():
+    """``obstacle_heuristic="bounded"``: the lazy search's bound never exceeds the exact grid
+    cost-to-go (the full field), equals it where the search closed the cell, and, with the
+    curve term, stays below the exact Dubins / Reeds-Shepp distance on an open map."""
+    K = HA.K
+    scn = load_scenario("seed-field")
+    for grid, goal in ((scn.grid, scn.goal), (_nav2_like_map(), (80.0, 80.0))):
+        rng = np.random.default_rng(5)
+        full = grid.metres_to_cells(cost_to_go(grid, goal))
+        ws = HA.workspace(grid)
+        for _ in range(3):
+            start = tuple(float(v) for v in rng.uniform(2.0, np.array(grid.size_m) - 2.0))
+            HA._BACKWARD.clear()
+            bw = HA._backward(
+                grid, ws.flat(*grid.world_to_cell(*goal)), ws.flat(*grid.world_to_cell(*start))
+            )
+            keys, ties, items = bw.heap
+            K.backward_advance(
+                ws.hcost, ws.mask, ws.W, bw.target, grid.min_cost, bw.bg, bw.bstamp,
+                keys, ties, items, bw.bstate, bw.target, 1 << 40,
+            )  # fmt: skip
+            for _ in range(400):
+                cx, cy = int(rng.integers(grid.nx)), int(rng.integers(grid.ny))
+                q = (cy + 1) * ws.W + cx + 1
+                v = K.backward_bound(
+                    ws.W, bw.target, grid.min_cost, bw.bg, bw.bstamp, keys, bw.bstate, q
+                )
+                if np.isinf(full[cy, cx]):
+                    continue
+                assert v <= full[cy, cx] * (1 + 1e-12) + 1e-9
+                if bw.bstamp[q] == 2:
+                    assert v == pytest.approx(full[cy, cx], rel=1e-12)
+    # the grid term as the kernel forms it (scaled, less the offsets from the cell centres) is
+    # below the exact Dubins and Reeds-Shepp distances on an open map: so is max(curve, grid)
+    grid = GridMap(np.ones((160, 160)), 0.25)
+    ws = HA.workspace(grid)
+    rng = np.random.default_rng(8)
+    r_cells = grid.metres_to_cells(R)
+    scale = HybridAStarOptions().obstacle_heuristic_scale
+    for _ in range(4):
+        goal = _random_pose(rng, 3.0, 37.0)
+        start = _random_pose(rng, 3.0, 37.0)
+        HA._BACKWARD.clear()
+        gcell = grid.world_to_cell(*goal[:2])
+        bw = HA._backward(grid, ws.flat(*gcell), ws.flat(*grid.world_to_cell(*start[:2])))
+        keys, ties, items = bw.heap
+        K.backward_advance(
+            ws.hcost, ws.mask, ws.W, bw.target, grid.min_cost, bw.bg, bw.bstamp,
+            keys, ties, items, bw.bstate, bw.target, 1 << 40,
+        )  # fmt: skip
+        g_c = grid.world_to_grid(goal[:2])
+        goal_off = math.hypot(g_c[0] - (gcell[0] + 0.5), g_c[1] - (gcell[1] + 0.5))
+        for _ in range(300):
+            pose = _random_pose(rng, 1.0, 39.0)
+            p_c = grid.world_to_grid(pose[:2])
+            cx, cy = int(p_c[0]), int(p_c[1])
+            v = K.backward_bound(
+                ws.W, bw.target, 1.0, bw.bg, bw.bstamp, keys, bw.bstate, (cy + 1) * ws.W + cx + 1
+            )
+            off = math.hypot(p_c[0] - (cx + 0.5), p_c[1] - (cy + 0.5))
+            h2d = scale * v - (off + goal_off)
+            for exact in (dubins_distance, reeds_shepp_distance):
+                d = exact((*p_c, pose[2]), (*g_c, goal[2]), r_cells)
+                assert h2d <= d + 1e-9
+
+
+def test_lazy_backward_search_goes_straight_to_the_start():
+    """Tie-broken keys: closing a start 300 cells off at an odd angle expands about the cells on
+    the way (it expanded the whole parallelogram between them, ~23000 cells, before)."""
+    grid = GridMap(np.ones((384, 384)), 0.25)
+    ws = HA.workspace(grid)
+    HA._BACKWARD.clear()
+    bw = HA._backward(grid, ws.flat(330, 200), ws.flat(20, 30))
+    keys, ties, items = bw.heap
+    HA.K.backward_advance(
+        ws.hcost, ws.mask, ws.W, bw.target, grid.min_cost, bw.bg, bw.bstamp,
+        keys, ties, items, bw.bstate, bw.target, 1 << 40,
+    )  # fmt: skip
+    assert int(bw.bstate[HA.K.B_EXP]) < 3 * 310
+
+
+def test_clearance_shortcut_gives_the_table_answer():
+    """A pose in a cell whose Chebyshev clearance exceeds the table's reach is free by the table
+    too (the shortcut changes no answer), and the clearance is the brute-force distance."""
+    from terrapath._core import hybrid_astar as K
+    from terrapath.search.hybrid_smoother import footprints_for
+
+    rng = np.random.default_rng(11)
+    lethal = rng.random((90, 70)) < 0.004
+    clear = K.clearance(lethal)
+    ring = np.ones((92, 72), dtype=bool)
+    ring[1:-1, 1:-1] = lethal
+    ys, xs = np.nonzero(ring)
+    for i in range(0, 90, 3):
+        for j in range(0, 70, 3):
+            d = np.maximum(np.abs(ys - (i + 1)), np.abs(xs - (j + 1))).min()
+            assert clear[i, j] == min(d, 255)
+    fps = footprints_for(CAR, 0.25, 72)
+    reach = HA._footprint_reach(fps)
+    n_free = 0
+    for _ in range(3000):
+        x, y, yaw = rng.uniform(0, 70), rng.uniform(0, 90), rng.uniform(-math.pi, math.pi)
+        if K._known_free(clear, x, y, reach):
+            n_free += 1
+            assert not K.footprint_collides(
+                lethal, x, y, yaw, fps.n_headings, fps.n_sub, fps.start, fps.dx, fps.dy
+            )
+    assert n_free > 100
+
+
+@pytest.mark.parametrize(
+    ("start", "goal", "heading", "goal_heading"),
+    [
+        # benchmarks/bench_hybrid_astar.py's nav2-384 queries 17 and 8: goal poses that must
+        # be approached from behind a block (the shortest shot is blocked from everywhere the
+        # grid term leads first)
+        (
+            (14.62241473268923, 72.01732410643397),
+            (82.43586479117265, 20.75543128485719),
+            0.462701177028495,
+            0.8717917478817432,
+        ),
+        (
+            (34.98723993211608, 49.71886378463911),
+            (71.87226449506703, 84.82613825914952),
+            -2.192440367508469,
+            2.72325435759274,
+        ),
+    ],
+)
+def test_awkward_goal_pose_is_not_a_flood(start, goal, heading, goal_heading):
+    """Every Dubins word is tried (shortest first): the search ends where a longer word round
+    the block is free instead of expanding the goal's surroundings (10-200x fewer expansions
+    than shooting the shortest curve only), with a feasible path ending on the goal pose."""
+    grid = _nav2_like_map()
+    res = {}
+    for all_words in (True, False):
+        HA._BACKWARD.clear()
+        res[all_words] = plan_hybrid_astar(
+            grid, start, goal, HybridAStarOptions(analytic_all_words=all_words),
+            heading=heading, goal_heading=goal_heading,
+        )  # fmt: skip
+        assert res[all_words].reached_goal and res[all_words].stats["reached"] == "analytic"
+    assert res[True].expansions * 10 < res[False].expansions
+    _assert_feasible(grid, res[True].path)
+    # no worse a path for it: within 10 % of the shortest-shot one
+    assert res[True].stats["curve_length_m"] <= 1.1 * res[False].stats["curve_length_m"]

@@ -67,6 +67,8 @@ __all__ = [
     "dubins_distance",
     "dubins_sample",
     "dubins_shortest",
+    "dubins_word_sample",
+    "dubins_words",
     "rs_distance",
     "rs_sample",
     "rs_shortest",
@@ -344,6 +346,49 @@ def dubins_sample(x0, y0, th0, x1, y1, th1, radius, step):
     lengths = np.array([t, p, q])
     poses, _ = sample_segments(x0, y0, th0, DUBINS_TYPES[w], lengths, radius, step)
     return poses, radius * (t + p + q)
+
+
+@njit(cache=True, nogil=True)
+def dubins_words(x0, y0, th0, x1, y1, th1, radius):
+    """Every Dubins word between two poses: ``(total (6,), tpq (6, 3))``, normalised.
+
+    ``total[w]`` is ``t + p + q`` of word ``w`` (index into ``DUBINS_WORDS``), ``inf`` where the
+    word is infeasible; the path length of a word is ``radius * total[w]``. The shortest of them
+    is :func:`dubins_shortest`'s (Hybrid A*'s analytic expansion tries the others when the
+    shortest collides).
+    """
+    total = np.full(6, _INF)
+    tpq = np.zeros((6, 3))
+    dx = (x1 - x0) / radius
+    dy = (y1 - y0) / radius
+    d = math.sqrt(dx * dx + dy * dy)
+    theta = math.atan2(dy, dx) if d > 0.0 else 0.0
+    a = _mod2pi(th0 - theta)
+    b = _mod2pi(th1 - theta)
+    if d < 1e-12 and abs(wrap_angle(th1 - th0)) < 1e-12:
+        total[0] = 0.0
+        return total, tpq
+    sa = math.sin(a)
+    sb = math.sin(b)
+    ca = math.cos(a)
+    cb = math.cos(b)
+    cab = ca * cb + sa * sb
+    for w in range(6):
+        ok, t, p, q = _dubins_word(w, d, a, b, sa, sb, ca, cb, cab)
+        if ok:
+            total[w] = t + p + q
+            tpq[w, 0] = t
+            tpq[w, 1] = p
+            tpq[w, 2] = q
+    return total, tpq
+
+
+@njit(cache=True, nogil=True)
+def dubins_word_sample(x0, y0, th0, tpq, word, radius, step):
+    """Dubins word ``word`` of normalised lengths ``tpq`` (3,) sampled at most ``step`` apart:
+    ``(poses (N, 3), length)`` (:func:`dubins_words` gives the lengths)."""
+    poses, _ = sample_segments(x0, y0, th0, DUBINS_TYPES[word], tpq, radius, step)
+    return poses, radius * (tpq[0] + tpq[1] + tpq[2])
 
 
 # ----------------------------------------------------------------------------- Reeds-Shepp

@@ -78,14 +78,18 @@ from numba import njit
 from .attitude import OBJ_TIME
 from .attitude import P_OBJECTIVE as A_OBJECTIVE  # a slot of weight_at's params, not of fp
 from .curves import (
+    DUBINS_TYPES,
     bicycle_step,
     dubins_distance,
     dubins_sample,
+    dubins_word_sample,
+    dubins_words,
     rs_distance,
     rs_sample,
+    segment_end,
     wrap_angle,
 )
-from .footprint import first_colliding_pose, footprint_collides
+from .footprint import footprint_collides
 from .heap import heap_grow, heap_pop, heap_push
 from .protocol import (
     EXHAUSTED,
@@ -156,7 +160,9 @@ F_SHOT_COST = 2
 F_INC_COST = 3  # the incumbent's total: its node's g plus its shot's cost
 F_INC_YAW = 4  # the incumbent shot's goal yaw
 F_INC_SHOT = 5  # the incumbent shot's cost
-N_FSTATE = 6
+F_SHOT_WORD = 6  # the shot's Dubins word (-1: the shortest curve, as ``shot_poses`` finds it)
+F_INC_WORD = 7  # the incumbent shot's word
+N_FSTATE = 8
 
 # float64 parameter slots
 P_GX = 0
@@ -179,18 +185,22 @@ P_H2D_SCALE = 16
 P_GOAL_OFF = 17
 P_STEP = 18
 P_DELTA = 19
-N_PARAMS = 20
+P_REACH = 20  # cells: the farthest cell (Chebyshev) the footprint table tests from a pose's cell
+P_PRIM_REACH = 21  # cells: the farthest sample (Chebyshev) of any primitive from its start
+N_PARAMS = 22
 
 # int64 parameter slots
 I_MODE = 0  # goal heading mode: 0 fixed, 1 either, 2 any
 I_RS = 1  # 1: Reeds-Shepp curves, 0: Dubins
 I_ANALYTIC = 2
-I_H2D = 3  # 0 none, 1 lazy backward A*, 2 full field
+I_H2D = 3  # 0 none, 1 lazy backward A*, 2 full field, 3 the lazy search's bound (no resuming)
 I_W = 4  # padded row stride of the backward search arrays
 I_TARGET = 5  # padded flat index of the start cell (ordering of the lazy search)
 I_STRAIGHT = 6  # steering index of the straight primitive
 I_INCUMBENT = 7  # 1: a shot is an incumbent, not the end of the search (time objective)
-N_IPARAMS = 8
+I_ALL_WORDS = 8  # 1: a Dubins shot tries every word, shortest first (not only the shortest)
+I_H2D_NEAR = 9  # mode 3: cells (Chebyshev) from the start within which the bound answers
+N_IPARAMS = 10
 
 #: bstate slots of the lazy backward search (the shared layout of :mod:`.protocol`; seed it with
 #: ``protocol.new_state(1)``)
@@ -199,6 +209,9 @@ B_EXP = ST_EXPANSIONS
 B_STATUS = ST_STATUS
 
 _HASH_MUL = 2654435761
+#: quantum of the lazy backward search's keys (:func:`_backward_run`)
+_KEY_Q = 4294967296.0
+_KEY_QINV = 1.0 / 4294967296.0
 #: "No expansion limit" of the lazy backward search (an int64 it never reaches).
 _NO_STOP = 1 << 62
 
@@ -324,7 +337,13 @@ def _backward_run(
             ax = abs(px + dx - tx)
             ay = abs(py + dy - ty)
             h = ax + OCT * ay if ax > ay else ay + OCT * ax
-            size = heap_push(keys, ties, items, size, ng + hscale * h, ng, q)
+            # keys rounded down to a multiple of 2**-32: the octile key is the same along every
+            # octile path in exact arithmetic, but the sums of 1s and sqrt(2)s differ by rounding,
+            # and the ties (larger g first, straight to the target) then never apply: closing a
+            # start 300 cells off at an odd angle expanded the whole parallelogram between
+            # (23000 cells, against 300 with the ties)
+            key = math.floor((ng + hscale * h) * _KEY_Q) * _KEY_QINV
+            size = heap_push(keys, ties, items, size, key, ng, q)
     bstate[B_SIZE] = size
     bstate[B_EXP] = exp
     if status != RUNNING:
@@ -382,6 +401,32 @@ def backward_advance(
             return 0, keys, ties, items
 
 
+@njit(cache=True, nogil=True, inline="always")
+def backward_bound(W, target, hscale, bg, bstamp, keys, bstate, query):
+    """A lower bound of the grid cost-to-go of padded cell ``query`` that never resumes the lazy
+    search: the exact value of a closed cell, ``inf`` for a cell the exhausted search never
+    closed, and otherwise ``keys[0] - hscale x octile(query, target)``, at least 0.
+
+    The bound holds because the search's key ``g + hscale x octile(cell, target)`` is consistent:
+    a cell not yet closed has ``g* + hscale x octile >= `` the least key of the open list, which
+    ``keys[0]`` (the heap's top, perhaps a stale entry with a smaller key) does not exceed. Near
+    the start (the target) it is close to the exact value; the lazy search resumed for a
+    neighbour of the start can expand thousands of cells, each query.
+    """
+    if bstamp[query] == 2:
+        return bg[query]
+    if bstate[B_STATUS] == EXHAUSTED or bstate[B_SIZE] == 0:
+        return _INF
+    ty = target // W
+    tx = target - ty * W
+    qy = query // W
+    qx = query - qy * W
+    ax = abs(qx - tx)
+    ay = abs(qy - ty)
+    h = ax + OCT * ay if ax > ay else ay + OCT * ax
+    return max(0.0, keys[0] - hscale * h)
+
+
 # ============================================================================ search helpers
 @njit(cache=True, nogil=True)
 def _curve_distance(x, y, yaw, gx, gy, gyaw, radius, rs):
@@ -418,11 +463,17 @@ def _at_goal(x, y, yaw, fp, ip):
 
 
 @njit(cache=True, nogil=True)
-def shot_poses(x, y, yaw, gx, gy, gyaw, radius, step, rs):
-    """The analytic curve sampled: ``(poses (N, 3), dirs (N,) int8, length)`` (cells)."""
+def shot_poses(x, y, yaw, gx, gy, gyaw, radius, step, rs, word=-1):
+    """The analytic curve sampled: ``(poses (N, 3), dirs (N,) int8, length)`` (cells).
+
+    ``word`` >= 0 (Dubins only) picks that word of ``DUBINS_WORDS`` instead of the shortest."""
     if rs:
         return rs_sample(x, y, yaw, gx, gy, gyaw, radius, step)
-    poses, length = dubins_sample(x, y, yaw, gx, gy, gyaw, radius, step)
+    if word >= 0:
+        _total, tpq = dubins_words(x, y, yaw, gx, gy, gyaw, radius)
+        poses, length = dubins_word_sample(x, y, yaw, tpq[word], word, radius, step)
+    else:
+        poses, length = dubins_sample(x, y, yaw, gx, gy, gyaw, radius, step)
     return poses, np.ones(poses.shape[0], dtype=np.int8), length
 
 
@@ -543,12 +594,260 @@ def _shot_cost(cost, poses, dirs, node_dir, fp, terr=None, s0=0.0):
 
 
 @njit(cache=True, nogil=True)
+def clearance(lethal):
+    """Chebyshev distance (cells, capped at 255) from each cell to the nearest lethal or off-map
+    cell: uint8 ``(ny, nx)``, two raster passes (the chessboard distance transform, exact).
+
+    A pose in a cell whose clearance exceeds the footprint table's Chebyshev reach has a "free"
+    table answer (:func:`_known_free`)."""
+    ny, nx = lethal.shape
+    d = np.empty((ny, nx), dtype=np.int16)
+    for i in range(ny):
+        edge_i = min(i + 1, ny - i, 255)
+        for j in range(nx):
+            if lethal[i, j]:
+                d[i, j] = 0
+                continue
+            v = min(edge_i, j + 1, nx - j)
+            if j > 0:
+                v = min(v, d[i, j - 1] + 1)
+            if i > 0:
+                v = min(v, d[i - 1, j] + 1)
+                if j > 0:
+                    v = min(v, d[i - 1, j - 1] + 1)
+                if j + 1 < nx:
+                    v = min(v, d[i - 1, j + 1] + 1)
+            d[i, j] = v
+    out = np.empty((ny, nx), dtype=np.uint8)
+    for i in range(ny - 1, -1, -1):
+        for j in range(nx - 1, -1, -1):
+            v = d[i, j]
+            if v > 0:
+                if j + 1 < nx:
+                    v = min(v, d[i, j + 1] + 1)
+                if i + 1 < ny:
+                    v = min(v, d[i + 1, j] + 1)
+                    if j > 0:
+                        v = min(v, d[i + 1, j - 1] + 1)
+                    if j + 1 < nx:
+                        v = min(v, d[i + 1, j + 1] + 1)
+                d[i, j] = v
+            out[i, j] = v
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _known_free(clear, x, y, reach):
+    """Whether the footprint table's answer at a pose in the cell of ``(x, y)`` is known to be
+    "free" without reading it: the cell's clearance (``clear``, :func:`clearance`) exceeds
+    ``reach``, the farthest cell (Chebyshev) any row of the table tests from the pose's cell
+    (``P_REACH``). A 1 x 1 ``clear`` of zeros never answers."""
+    ny, nx = clear.shape
+    ix = math.floor(x)
+    iy = math.floor(y)
+    if ix < 0 or iy < 0 or ix >= nx or iy >= ny:
+        return False
+    return clear[iy, ix] > reach
+
+
+@njit(cache=True, nogil=True)
+def _shot_collides(lethal, clear, reach, poses, fnh, fns, fstart, fdx, fdy):
+    """Whether the body may collide at any pose of a sampled shot: every 8th pose first, from
+    the goal end (a blocked shot is mostly blocked near an awkward goal, and a coarse pass finds
+    a wall in a few tests), then the others; poses in cells of known clearance are skipped
+    (:func:`_known_free`)."""
+    n = poses.shape[0]
+    i = n - 1
+    while i >= 0:
+        if _known_free(clear, poses[i, 0], poses[i, 1], reach):
+            i -= 8
+            continue
+        if footprint_collides(
+            lethal, poses[i, 0], poses[i, 1], poses[i, 2], fnh, fns, fstart, fdx, fdy
+        ):
+            return True
+        i -= 8
+    for i in range(n):
+        if (n - 1 - i) % 8 == 0 or _known_free(clear, poses[i, 0], poses[i, 1], reach):
+            continue
+        if footprint_collides(
+            lethal, poses[i, 0], poses[i, 1], poses[i, 2], fnh, fns, fstart, fdx, fdy
+        ):
+            return True
+    return False
+
+
+@njit(cache=True, nogil=True)
+def _coarse_collides(
+    lethal,
+    clear,
+    reach,
+    x0,
+    y0,
+    th0,
+    types,
+    lengths,
+    radius,
+    step,
+    stride,
+    fnh,
+    fns,
+    fstart,
+    fdx,
+    fdy,
+):
+    """Whether the body may collide at one in ``stride`` of the poses (and each segment's end)
+    that :func:`~terrapath._core.curves.sample_segments` would sample along the curve, computed
+    by the same formula without sampling the rest: a blocked shot is mostly rejected here, in a
+    few tests, and a pose it tests is one the full check would test."""
+    x = x0
+    y = y0
+    th = th0
+    for i in range(types.shape[0]):
+        sl = lengths[i]
+        seg = abs(sl) * radius
+        if seg <= 0.0:
+            continue
+        m = max(1, math.ceil(seg / step))
+        j = stride
+        while True:
+            if j > m:
+                j = m
+            ex, ey, eth = segment_end(x, y, th, types[i], sl * (j / m), radius)
+            if not _known_free(clear, ex, ey, reach) and footprint_collides(
+                lethal, ex, ey, wrap_angle(eth), fnh, fns, fstart, fdx, fdy
+            ):
+                return True
+            if j == m:
+                x, y, th = ex, ey, eth
+                break
+            j += stride
+    return False
+
+
+@njit(cache=True, nogil=True)
+def _poses_collide(lethal, clear, reach, poses, fnh, fns, fstart, fdx, fdy):
+    """Whether the body may collide at any pose (cells of known clearance skipped)."""
+    for i in range(poses.shape[0]):
+        if _known_free(clear, poses[i, 0], poses[i, 1], reach):
+            continue
+        if footprint_collides(
+            lethal, poses[i, 0], poses[i, 1], poses[i, 2], fnh, fns, fstart, fdx, fdy
+        ):
+            return True
+    return False
+
+
+@njit(cache=True, nogil=True)
+def _try_words(
+    cost, lethal, clear, x, y, yaw, node_dir, h, fp, ip, fnh, fns, fstart, fdx, fdy, terr, s0
+):
+    """Dubins analytic expansion over every word to the goal heading(s), shortest first:
+    ``(ok, goal yaw, penalised cost, word)``. A word whose length alone (times the least cost,
+    which no penalty lowers) breaks the cost ratio is not sampled."""
+    radius = fp[P_RADIUS]
+    gx = fp[P_GX]
+    gy = fp[P_GY]
+    n_goal = 2 if ip[I_MODE] == 1 else 1
+    lens = np.empty(12)
+    yaws = np.empty(12)
+    tpqs = np.empty((12, 3))
+    words = np.empty(12, dtype=np.int64)
+    n = 0
+    for gi in range(n_goal):
+        gyaw = fp[P_GYAW] if gi == 0 else fp[P_GYAW2]
+        total, tpq = dubins_words(x, y, yaw, gx, gy, gyaw, radius)
+        for w in range(6):
+            if total[w] == _INF:
+                continue
+            # insertion, shortest first
+            length = radius * total[w]
+            j = n
+            while j > 0 and lens[j - 1] > length:
+                lens[j] = lens[j - 1]
+                yaws[j] = yaws[j - 1]
+                words[j] = words[j - 1]
+                tpqs[j, 0] = tpqs[j - 1, 0]
+                tpqs[j, 1] = tpqs[j - 1, 1]
+                tpqs[j, 2] = tpqs[j - 1, 2]
+                j -= 1
+            lens[j] = length
+            yaws[j] = gyaw
+            words[j] = w
+            tpqs[j, 0] = tpq[w, 0]
+            tpqs[j, 1] = tpq[w, 1]
+            tpqs[j, 2] = tpq[w, 2]
+            n += 1
+    ratio = fp[P_COSTRATIO]
+    for j in range(n):
+        if fp[P_MAXLEN] > 0.0 and lens[j] > fp[P_MAXLEN]:
+            break
+        if ratio > 0.0 and lens[j] * fp[P_MINC] > ratio * h:
+            break
+        if j > 0 and lens[j] > lens[0] + _TWO_PI * radius:
+            break  # more than a loop longer than the shortest: let the search find better
+        if _coarse_collides(
+            lethal, clear, fp[P_REACH], x, y, yaw, DUBINS_TYPES[words[j]], tpqs[j], radius,
+            fp[P_STEP], 8, fnh, fns, fstart, fdx, fdy,
+        ):  # fmt: skip
+            continue
+        poses, _length = dubins_word_sample(x, y, yaw, tpqs[j], words[j], radius, fp[P_STEP])
+        if _poses_collide(lethal, clear, fp[P_REACH], poses, fnh, fns, fstart, fdx, fdy):
+            continue
+        dirs = np.ones(poses.shape[0], dtype=np.int8)
+        c = _shot_cost(cost, poses, dirs, node_dir, fp, terr, s0)
+        if c == _INF:
+            continue
+        if ratio > 0.0 and c > ratio * h:
+            continue
+        return True, yaws[j], c, words[j]
+    return False, 0.0, 0.0, np.int64(-1)
+
+
+@njit(cache=True, nogil=True)
 def _try_shot(
-    cost, lethal, x, y, yaw, node_dir, h, fp, ip, fnh, fns, fstart, fdx, fdy, terr=None, s0=0.0
+    cost,
+    lethal,
+    clear,
+    x,
+    y,
+    yaw,
+    node_dir,
+    h,
+    fp,
+    ip,
+    fnh,
+    fns,
+    fstart,
+    fdx,
+    fdy,
+    terr=None,
+    s0=0.0,
 ):
     """Analytic expansion from a state (``s0`` cells from the start): ``(ok, goal yaw, penalised
-    cost)``."""
+    cost, word)``; ``word`` is -1 for the shortest curve (Reeds-Shepp, "any", or without
+    ``I_ALL_WORDS``), else the Dubins word tried by :func:`_try_words`."""
     mode = ip[I_MODE]
+    if ip[I_ALL_WORDS] != 0 and ip[I_RS] == 0 and mode != 2:
+        return _try_words(
+            cost,
+            lethal,
+            clear,
+            x,
+            y,
+            yaw,
+            node_dir,
+            h,
+            fp,
+            ip,
+            fnh,
+            fns,
+            fstart,
+            fdx,
+            fdy,
+            terr,
+            s0,
+        )
     rs = ip[I_RS] != 0
     radius = fp[P_RADIUS]
     gx = fp[P_GX]
@@ -588,15 +887,15 @@ def _try_shot(
         if fp[P_MAXLEN] > 0.0 and clen[j] > fp[P_MAXLEN]:
             continue
         poses, dirs, _length = shot_poses(x, y, yaw, gx, gy, cand[j], radius, fp[P_STEP], rs)
-        if first_colliding_pose(lethal, poses, fnh, fns, fstart, fdx, fdy) >= 0:
+        if _shot_collides(lethal, clear, fp[P_REACH], poses, fnh, fns, fstart, fdx, fdy):
             continue
         c = _shot_cost(cost, poses, dirs, node_dir, fp, terr, s0)
         if c == _INF:
             continue
         if fp[P_COSTRATIO] > 0.0 and c > fp[P_COSTRATIO] * h:
             continue
-        return True, cand[j], c
-    return False, 0.0, 0.0
+        return True, cand[j], c, np.int64(-1)
+    return False, 0.0, 0.0, np.int64(-1)
 
 
 # ============================================================================ the search
@@ -604,6 +903,7 @@ def _try_shot(
 def _run(
     cost,
     lethal,
+    clear,
     pdx,
     pdy,
     pdbin,
@@ -660,6 +960,9 @@ def _run(
     straight = ip[I_STRAIGHT]
     scale = fp[P_H2D_SCALE]
     goal_off = fp[P_GOAL_OFF]
+    reach = fp[P_REACH]
+    ty = target // W
+    tx = target - ty * W
     size = state[S_HEAP]
     nn = state[S_NODES]
     exps = state[S_EXP]
@@ -683,6 +986,7 @@ def _run(
     c_g = np.empty(P)
     shot_yaw = 0.0
     shot_cost = 0.0
+    shot_word = np.int64(-1)
     reached = 0
     found = -1
     # the incumbent (module docstring, Analytic expansion): the best shot so far
@@ -702,6 +1006,7 @@ def _run(
                 reached = REACHED_SHOT
                 shot_yaw = fstate[F_INC_YAW]
                 shot_cost = fstate[F_INC_SHOT]
+                shot_word = np.int64(fstate[F_INC_WORD])
             break
         if exps >= stop:
             status = LIMIT
@@ -722,6 +1027,7 @@ def _run(
             reached = REACHED_SHOT
             shot_yaw = fstate[F_INC_YAW]
             shot_cost = fstate[F_INC_SHOT]
+            shot_word = np.int64(fstate[F_INC_WORD])
             break
         # 3. Close its bucket, track the best node, and test the goal tolerance.
         nclosed[node] = 1
@@ -762,8 +1068,9 @@ def _run(
             if since >= interval and (not inc_mode or g + h < inc_cost):
                 since = 0
                 state[S_SHOTS] += 1
-                ok, syaw, scost = _try_shot(
-                    cost, lethal, x, y, yaw, node_dir, h, fp, ip, fnh, fns, fstart, fdx, fdy, terr,
+                ok, syaw, scost, sword = _try_shot(
+                    cost, lethal, clear, x, y, yaw, node_dir, h, fp, ip, fnh, fns, fstart, fdx, fdy,
+                    terr,
                     s_node,
                 )  # fmt: skip
                 if ok and inc_mode:
@@ -773,15 +1080,21 @@ def _run(
                         fstate[F_INC_COST] = inc_cost
                         fstate[F_INC_YAW] = syaw
                         fstate[F_INC_SHOT] = scost
+                        fstate[F_INC_WORD] = sword
                 elif ok:
                     status = FOUND
                     found = node
                     reached = REACHED_SHOT
                     shot_yaw = syaw
                     shot_cost = scost
+                    shot_word = sword
                     break
         # 5. Successors (one per motion primitive): bucket test (closed buckets prune),
-        # footprint at every sample (end pose first), penalised cost.
+        # footprint at every sample (end pose first), penalised cost. Samples in cells of known
+        # clearance skip the table (:func:`_known_free`), and all of them when the node's cell
+        # is clear by the table's reach plus the primitives' (``P_PRIM_REACH``, Chebyshev) and
+        # one cell (a sample's cell is at most that far from the node's).
+        open_area = _known_free(clear, x, y, reach + fp[P_PRIM_REACH] + 1.0)
         nc = 0
         for p in range(P):
             ex = x + pdx[k, p]
@@ -800,7 +1113,11 @@ def _run(
                 continue
             hit = False
             for jj in range(S):
+                if open_area:
+                    break
                 j = S - 1 - jj
+                if _known_free(clear, x + psamp[k, p, j, 0], y + psamp[k, p, j, 1], reach):
+                    continue
                 if footprint_collides(
                     lethal,
                     x + psamp[k, p, j, 0],
@@ -860,7 +1177,11 @@ def _run(
             if h2d_mode != 0:
                 cx = int(ex)
                 cy = int(ey)
-                if h2d_mode == 1:
+                bq = (cy + 1) * W + cx + 1
+                near = h2d_mode == 3 and max(abs(bq % W - tx), abs(bq // W - ty)) <= ip[I_H2D_NEAR]
+                if near:
+                    v = backward_bound(W, target, minc, bg, bstamp, bkeys, bstate, bq)
+                elif h2d_mode != 2:
                     v, bkeys, bties, bitems = backward_value(
                         hcost,
                         bmask,
@@ -917,13 +1238,14 @@ def _run(
     if status == FOUND:
         state[S_FOUND] = found
         state[S_REACHED] = reached
-    return bkeys, bties, bitems, shot_yaw, shot_cost
+    return bkeys, bties, bitems, shot_yaw, shot_cost, shot_word
 
 
 @njit(cache=True, nogil=True)
 def hybrid_search(
     cost,
     lethal,
+    clear,
     pdx,
     pdy,
     pdbin,
@@ -972,6 +1294,9 @@ def hybrid_search(
     cost : float64 (ny, nx)
         Cell cost per cell unit, ``inf`` lethal.
     lethal : bool (ny, nx)
+    clear : uint8 (ny, nx), or (1, 1) zeros
+        :func:`clearance` of ``lethal``: a pose in a cell clearer than ``P_REACH`` needs no
+        footprint test (:func:`_known_free`); the answers are the table's.
     pdx, pdy : float64 (n_headings, P)
         Primitive end offsets per heading bin (cells, already rotated by ``delta``).
     pdbin, psteer : int64 (P,)
@@ -1022,9 +1347,10 @@ def hybrid_search(
     (bkeys, bties, bitems)
         The backward heap arrays (new ones if they grew).
     """
-    bkeys, bties, bitems, syaw, scost = _run(
+    bkeys, bties, bitems, syaw, scost, sword = _run(
         cost,
         lethal,
+        clear,
         pdx,
         pdy,
         pdbin,
@@ -1071,6 +1397,7 @@ def hybrid_search(
     if state[S_STATUS] == FOUND and state[S_REACHED] == REACHED_SHOT:
         fstate[F_SHOT_YAW] = syaw
         fstate[F_SHOT_COST] = scost
+        fstate[F_SHOT_WORD] = sword
     return bkeys, bties, bitems
 
 

@@ -111,7 +111,12 @@ __all__ = ["HybridAStarOptions", "plan_hybrid_astar"]
 
 _MODELS = ("dubins", "reeds-shepp")
 _GOAL_MODES = ("auto", "fixed", "either", "any")
-_H2D = ("lazy", "full", "none")
+_H2D = ("bounded", "lazy", "full", "none")
+#: ``obstacle_heuristic="bounded"``: the cells (Chebyshev) round the start cell whose grid term is
+#: the lazy search's bound (:func:`terrapath._core.hybrid_astar.backward_bound`), not resumed
+#: for: a turning circle's diameter (where a car turns round), at least / at most these
+_H2D_NEAR = 4
+_H2D_NEAR_MAX = 64
 
 
 @dataclass(frozen=True)
@@ -146,10 +151,14 @@ class HybridAStarOptions:
         ``w >= 1`` multiplies the heuristic. Hybrid A* is not optimal at any weight (bucket
         pruning); with ``w = 1`` it explores every state cheaper than the penalised optimum, which
         on fine maps (0.25 m cells) costs 10-100x more time for paths a few percent shorter.
-    obstacle_heuristic : {"lazy", "full", "none"}, default "lazy"
-        Grid cost-to-go term of the heuristic: a backward A* from the goal resumed on demand
-        (same values as ``cost_to_go``, computed only where the search looks), the full
-        ``cost_to_go`` field, or none (curve term only).
+    obstacle_heuristic : {"bounded", "lazy", "full", "none"}, default "bounded"
+        Grid cost-to-go term of the heuristic: ``"lazy"``, a backward A* from the goal resumed
+        on demand (same values as ``cost_to_go``, computed only where the search looks);
+        ``"bounded"``, the same, except that within a turning circle's diameter of the start
+        cell a cell the backward search has not closed gets its lower bound (least open key
+        minus the octile distance to the start) instead of resuming it (closing the cells
+        beside and behind the start cost thousands of backward expansions per query, most of
+        an easy query's time); the full ``cost_to_go`` field; or none (curve term only).
     obstacle_heuristic_scale : float, default cos(pi/8)
         Factor in (0, 1] on the grid cost-to-go (module docstring).
     analytic_expansion : bool, default True
@@ -163,6 +172,14 @@ class HybridAStarOptions:
         Accept a collision-free shot only if its penalised cost is at most this x the state's
         heuristic (>= 1); ``None`` accepts any collision-free shot (Dolgov et al.). Not used
         with ``objective="time"``, where a shot is an incumbent (module docstring).
+    analytic_all_words : bool, default True
+        A Dubins shot to a "fixed" or "either" goal tries every Dubins word (LSL, RSR, LSR,
+        RSL, RLR, LRL) to each goal heading, shortest first, and takes the first that is
+        collision-free and within ``analytic_cost_ratio``: where the shortest curve to an
+        awkward goal pose (one that faces an obstacle, or must be approached from behind one)
+        is blocked, a longer word round the other side often is not, and the search ends
+        there instead of flooding the goal's surroundings. ``False``: the shortest curve only
+        (nav2, OMPL). Reeds-Shepp and "any" goals always shoot the shortest curve.
     goal_tolerance_m : float or None
         A state within this distance of the goal (and heading tolerance) ends the search;
         ``None``: half a primitive's length, at most one cell or half the body's length,
@@ -205,12 +222,13 @@ class HybridAStarOptions:
     reverse_penalty: float = option(2.0, ge=1.0)
     gear_change_penalty_m: float = option(3.0, ge=0.0)
     heuristic_weight: float = heuristic_weight_option(1.5)
-    obstacle_heuristic: str = option("lazy", choices=_H2D, fold_case=True)
+    obstacle_heuristic: str = option("bounded", choices=_H2D, fold_case=True)
     obstacle_heuristic_scale: float = option(math.cos(math.pi / 8.0), gt=0, le=1)
     analytic_expansion: bool = option(True)
     analytic_expansion_ratio: float = option(3.5, gt=0)
     analytic_max_length_m: float | None = option(None, gt=0)
     analytic_cost_ratio: float | None = option(2.0, ge=1.0, optional=True)
+    analytic_all_words: bool = option(True)
     goal_tolerance_m: float | None = option(None, gt=0)
     goal_heading_tolerance_deg: float = option(5.0, ge=0.0, le=180.0)
     goal_heading_mode: str = option("auto", choices=_GOAL_MODES, fold_case=True)
@@ -296,6 +314,26 @@ def _backward(grid: GridMap, goal_flat: int, target_flat: int) -> _Backward:
     if bw.target < 0:
         bw.target = target_flat
     return bw
+
+
+def _new_clearance(grid: GridMap) -> np.ndarray:
+    """Chebyshev cells from each cell to the nearest lethal or off-map cell, at most 255
+    (:func:`terrapath._core.hybrid_astar.clearance`; uint8, one byte a cell, about 10 ns a cell
+    to build; read-only once built, shared by threads)."""
+    out: np.ndarray = K.clearance(np.ascontiguousarray(grid.lethal))
+    out.flags.writeable = False
+    return out
+
+
+#: Clearance per map (:func:`_new_clearance`), shared read-only by every thread.
+_CLEARANCE = WorkspaceCache(_new_clearance, size=4)
+
+
+def _footprint_reach(fps: OrientedFootprints) -> float:
+    """The farthest cell (Chebyshev, from the pose's cell) that any row of the table tests."""
+    if len(fps.dx) == 0:
+        return 0.0
+    return float(max(np.abs(fps.dx).max(), np.abs(fps.dy).max()))
 
 
 # ---------------------------------------------------------------------------- query set-up
@@ -518,8 +556,8 @@ class _GridTerm:
 
 def _grid_term(grid: GridMap, opts: HybridAStarOptions, p: _Poses, ws: Any) -> _GridTerm:
     """The lazy backward search (cached per map and goal), the full field, or nothing."""
-    mode = {"none": 0, "lazy": 1, "full": 2}[opts.obstacle_heuristic]
-    if mode == 1:
+    mode = {"none": 0, "lazy": 1, "full": 2, "bounded": 3}[opts.obstacle_heuristic]
+    if mode in (1, 3):
         bw = _backward(grid, ws.flat(*p.goal_cell), ws.flat(*p.start_cell))
         return _GridTerm(mode, bw, ws.hcost, ws.mask, np.zeros(1))
     if mode == 2:
@@ -656,14 +694,17 @@ def _kernel_params(
     fp[K.P_GOAL_OFF] = math.hypot(g_c[0] - (gcx + 0.5), g_c[1] - (gcy + 0.5))
     fp[K.P_STEP] = opts.sample_step_cells
     fp[K.P_DELTA] = rot.delta
+    fp[K.P_PRIM_REACH] = float(np.abs(rot.samples[..., :2]).max())
     ip = np.zeros(K.N_IPARAMS, dtype=np.int64)
     ip[K.I_MODE] = {"fixed": 0, "either": 1, "any": 2}[p.mode]
     ip[K.I_RS] = int(opts.motion_model == "reeds-shepp")
     ip[K.I_ANALYTIC] = int(opts.analytic_expansion)
     ip[K.I_H2D] = term.mode
     ip[K.I_W] = ws.W
-    ip[K.I_TARGET] = term.backward.target if term.mode == 1 else ws.flat(*p.start_cell)
+    ip[K.I_TARGET] = term.backward.target if term.mode in (1, 3) else ws.flat(*p.start_cell)
     ip[K.I_STRAIGHT] = opts.n_steer // 2
+    ip[K.I_ALL_WORDS] = int(opts.analytic_all_words)
+    ip[K.I_H2D_NEAR] = min(max(_H2D_NEAR, math.ceil(2.0 * radius_cells)), _H2D_NEAR_MAX)
     return fp, ip
 
 
@@ -694,7 +735,7 @@ class _Search:
         self.n_headings = prims.n_headings
         # the kernel's inputs that do not change during the query, in its argument order
         self.inputs = (
-            grid.cost, grid.lethal, rot.dx, rot.dy, prims.dbin, prims.steer_index,
+            grid.cost, grid.lethal, _CLEARANCE.get(grid), rot.dx, rot.dy, prims.dbin, prims.steer_index,
             prims.direction, rot.samples, fps.n_headings, fps.n_sub, fps.start, fps.dx, fps.dy,
             fp, ip, term.hcost, term.bmask, term.hfield,
         )  # fmt: skip
@@ -715,7 +756,7 @@ class _Search:
         when the set-up before it already used the time."""
         if deadline is not None and time.perf_counter() >= deadline:
             return False
-        if self.term.mode != 1:
+        if self.term.mode not in (1, 3):
             return True
         bw, ws = self.term.backward, self.ws
         query = ws.flat(*cell)
@@ -747,7 +788,7 @@ class _Search:
         if self.term.mode == 0:
             return h
         cx, cy = cell
-        if self.term.mode == 1:
+        if self.term.mode in (1, 3):
             bw, ws = self.term.backward, self.ws
             v, bkeys, bties, bitems = K.backward_value(
                 self.term.hcost, self.term.bmask, ws.W, bw.target, minc, bw.bg, bw.bstamp,
@@ -823,6 +864,7 @@ class _Search:
             st[K.S_STATUS], st[K.S_FOUND] = K.FOUND, int(st[K.S_INC]) - 1
             st[K.S_REACHED] = K.REACHED_SHOT
             fs[K.F_SHOT_YAW], fs[K.F_SHOT_COST] = fs[K.F_INC_YAW], fs[K.F_INC_SHOT]
+            fs[K.F_SHOT_WORD] = fs[K.F_INC_WORD]
 
 
 # ---------------------------------------------------------------------------- the path
@@ -870,6 +912,7 @@ def _extract(
             radius_cells,
             opts.sample_step_cells,
             opts.motion_model == "reeds-shepp",
+            int(search.fstate[K.F_SHOT_WORD]),
         )
         if n_search == 1:
             dirs[0] = sd[0]
@@ -1016,6 +1059,7 @@ def plan_hybrid_astar(
     else:
         term = _grid_term(grid, opts, p, ws)
     fp, ip = _kernel_params(grid, opts, p, prims, rot, radius_cells, ws, term, veh)
+    fp[K.P_REACH] = _footprint_reach(fps)
     terr = None
     if terrain is not None:
         terr = _terrain_inputs(grid, prims, rot, terrain, radius_cells)
@@ -1070,7 +1114,7 @@ def plan_hybrid_astar(
     q.stats.update(
         expansions=expansions,
         shots_tried=int(search.state[K.S_SHOTS]),
-        heuristic_expansions=int(term.backward.bstate[K.B_EXP]) if term.mode == 1 else 0,
+        heuristic_expansions=(int(term.backward.bstate[K.B_EXP]) if term.mode in (1, 3) else 0),
     )
     if int(search.state[K.S_STATUS]) == K.EXHAUSTED:
         return q.no_path(expansions, analytic_shot_used=False, n_cusps=0, objective=math.inf)
