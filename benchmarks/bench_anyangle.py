@@ -14,6 +14,9 @@ Every method importable from ``terrapath.search.planner.METHODS`` among ``astar`
 planned once to warm up (numba compilation, per-map buffers), then timed ``--repeat`` times and
 the best time kept. The table shows, per method, the median over the queries of the time (ms), of
 the ratio time / A* time, and of the ratio cost / A* cost (the exact line integral of both paths).
+On the weighted terrain ``astar`` moves on to a landmark heuristic once the map's queries have
+paid for it (``terrapath.search.astar``, ALT); "astar (octile)" is A* that never does
+(``plan_astar_canonical``), and "time / A* (octile)" the ratio to it.
 
 Usage::
 
@@ -31,9 +34,13 @@ import numpy as np
 
 from terrapath.maps.grid import GridMap
 from terrapath.scenarios import load_scenario
+from terrapath.search.astar import plan_astar_canonical
 from terrapath.search.planner import METHODS, method_options, plan
 
 CANDIDATES = ["astar", "astar-smooth", "theta-star", "lazy-theta-star", "field-dstar"]
+#: A* that never moves on to landmarks (``plan_astar_canonical``: the octile x min-cost
+#: heuristic on weighted maps, what ``astar`` is on a map's first queries).
+OCTILE = "astar (octile)"
 
 
 def terrain_queries(n: int, size: int = 1000, seed: int = 7):
@@ -62,12 +69,18 @@ def seed_field_queries():
     return scn.grid.inflate_for(scn.vehicle), [(scn.start, scn.goal)]
 
 
+def _plan(grid, start, goal, method):
+    if method == OCTILE:
+        return plan_astar_canonical(grid, start, goal)
+    return plan(grid, start, goal, method=method)
+
+
 def time_query(grid, start, goal, method, repeat):
-    res = plan(grid, start, goal, method=method)  # warm-up
+    res = _plan(grid, start, goal, method)  # warm-up
     best = float("inf")
     for _ in range(repeat):
         t0 = time.perf_counter()
-        res = plan(grid, start, goal, method=method)
+        res = _plan(grid, start, goal, method)
         best = min(best, time.perf_counter() - t0)
     return best, res
 
@@ -83,14 +96,15 @@ def run(label, grid, queries, methods, repeat):
             dt, res = time_query(grid, s, g, m, repeat)
             times[m].append(dt)
             costs[m].append(res.cost)
-    print("| method | median ms | max ms | time / A* | cost / A* |")
-    print("|---|---:|---:|---:|---:|")
+    print("| method | median ms | max ms | time / A* | time / A* (octile) | cost / A* |")
+    print("|---|---:|---:|---:|---:|---:|")
     for m in methods:
         t_ratio = statistics.median(a / b for a, b in zip(times[m], times["astar"], strict=True))
+        o_ratio = statistics.median(a / b for a, b in zip(times[m], times[OCTILE], strict=True))
         c_ratio = statistics.median(a / b for a, b in zip(costs[m], costs["astar"], strict=True))
         print(
             f"| {m} | {statistics.median(times[m]) * 1e3:.2f} | {max(times[m]) * 1e3:.2f} "
-            f"| {t_ratio:.2f} | {c_ratio:.4f} |"
+            f"| {t_ratio:.2f} | {o_ratio:.2f} | {c_ratio:.4f} |"
         )
     return times
 
@@ -113,6 +127,8 @@ def main(argv=None) -> None:
                 print(f"(skipping {m}: {exc})")
             continue
         methods.append(m)
+        if m == "astar":
+            methods.append(OCTILE)
     print(
         f"# any-angle planners vs terrapath A* ({platform.processor() or platform.machine()}, "
         f"Python {platform.python_version()}); methods: {', '.join(methods)}"
@@ -128,10 +144,14 @@ def main(argv=None) -> None:
             f"- {m}: seed-field {max(seed[m]) * 1e3:.2f} ms ({'ok' if ok else 'MISSED'}: < 10 ms)"
         )
     for m in methods:
-        if m == "astar":
+        if m in ("astar", OCTILE):
             continue
         r = statistics.median(a / b for a, b in zip(terrain[m], terrain["astar"], strict=True))
-        print(f"- {m}: terrain1000 {r:.2f}x A* ({'ok' if r <= 3.0 else 'MISSED'}: <= 3x)")
+        o = statistics.median(a / b for a, b in zip(terrain[m], terrain[OCTILE], strict=True))
+        print(
+            f"- {m}: terrain1000 {r:.2f}x A* ({'ok' if r <= 1.5 else 'MISSED'}: <= 1.5x, "
+            f"issue 15), {o:.2f}x A* with the octile heuristic"
+        )
 
 
 if __name__ == "__main__":

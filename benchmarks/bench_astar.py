@@ -2,7 +2,7 @@
 
 Maps: the longest Moving AI queries of brc202d, Milan_1_1024, random512-20-0, 8room_000 and
 maze512-2-5 (uniform cost: terrapath uses jump point search), and a 1000 x 1000 random terrain map
-(cost uniform in [1, 3] per cell plus lethal discs; plain A*). Every planner gets the same queries;
+(cost uniform in [1, 3] per cell plus lethal discs; plain A*, with landmarks once prepared). Every planner gets the same queries;
 each query is timed ``--repeat`` times and the best time kept; the table shows the median over the
 queries, in milliseconds, and the ratio terrapath / peer (< 1: terrapath is faster).
 
@@ -10,7 +10,13 @@ On the uniform maps, "terrapath ms" is the steady state of a map that serves man
 one-time JPS+ data (jump table and 4 landmark fields, :func:`terrapath.search.astar.prepare_jps`)
 is built first and its time reported as "prep ms" (a map that is not prepared builds it by itself
 once its queries have spent that long). "1st query ms" is a query on a map seen for the first
-time (no precomputation: online jump point search).
+time (no precomputation: online jump point search), in a process that planned on a map of the
+same size before (the fresh map's search buffers are those of an evicted one); "cold" empties
+that pool first, so the query also pays the first touch of newly allocated pages.
+
+On the terrain map, "terrapath ms" is exact A* with the landmark heuristic (ALT: 4 exact cost
+fields, built by ``prepare_jps`` in "prep ms", or by the map itself once its queries have spent
+that long) and "1st query ms" is exact A* on a fresh copy with the octile x min-cost heuristic.
 
 Each peer's path is scored with terrapath's cost model (8-connected cell path, edge cost = step
 length x mean of the two cell costs) and compared with terrapath's exact optimum: "excess" is the
@@ -41,6 +47,7 @@ from pathlib import Path as FsPath
 
 import numpy as np
 
+import terrapath.search.astar as astar_mod
 from terrapath.maps.grid import GridMap
 from terrapath.maps.io import load_map, movingai_to_cell, read_movingai_scen
 from terrapath.search.astar import prepare_jps
@@ -227,13 +234,20 @@ def terrain_queries(n: int, size: int = 1000, seed: int = 7):
     return grid, q
 
 
-def first_queries(grid, queries, repeat):
-    """Median ms of each query on a fresh copy of the map (its first query: nothing precomputed)."""
+def first_queries(grid, queries, repeat, cold=False):
+    """Median ms of each query on a fresh copy of the map (its first query: nothing precomputed).
+
+    A fresh map's workspace takes the search buffers of an evicted one of the same size when
+    there is one (``terrapath.search.astar._BufferPool``: a process that re-plans on new maps);
+    ``cold`` empties that pool first, so every query also pays the first touch of new pages.
+    """
     cost = np.asarray(grid.cost)
     times = []
     for s, g, _opt in queries:
         best = math.inf
         for _ in range(repeat):
+            if cold:
+                astar_mod._POOL.clear()
             fresh = Terrapath(GridMap(cost))
             t0 = time.perf_counter()
             fresh(s, g)
@@ -247,11 +261,14 @@ def run_map(label, grid, queries, repeat, peers, nx_queries):
     rows = {}
     prep = None
     first = None
-    if grid.is_uniform:
-        Terrapath(GridMap(cost))(*queries[0][:2])  # compile / load the kernels first
-        first = first_queries(grid, queries, repeat)
-        info = prepare_jps(grid)
-        prep = 1e3 * (info["table_s"] + info["landmarks_s"])
+    # Compile / load the kernels first, then time first queries on fresh copies of the map
+    # (uniform: online JPS; weighted: A* with the octile heuristic), then build the map's
+    # one-time data (uniform: JPS+ table and landmarks; weighted: landmark cost fields).
+    Terrapath(GridMap(cost))(*queries[0][:2])
+    first = first_queries(grid, queries, repeat)
+    cold = first_queries(grid, queries, repeat, cold=True)
+    info = prepare_jps(grid)
+    prep = 1e3 * (info["table_s"] + info["landmarks_s"])
     planners = [Terrapath(grid)]
     if grid.is_uniform:
         planners.append(Terrapath(grid, "never"))
@@ -297,6 +314,7 @@ def run_map(label, grid, queries, repeat, peers, nx_queries):
         }
     rows["terrapath"]["prep"] = prep
     rows["terrapath"]["first"] = first
+    rows["terrapath"]["cold"] = cold
     return rows, tp_err
 
 
@@ -328,7 +346,7 @@ def main(argv=None) -> int:
 
     names = ["terrapath", "terrapath A* (no JPS)", "pyastar2d", "tcod", "skimage", "networkx"]
     lines = [
-        "| map | queries | terrapath ms | expansions | prep ms | 1st query ms | A* no-JPS ms "
+        "| map | queries | terrapath ms | expansions | prep ms | 1st query ms (ratio); cold | A* no-JPS ms "
         "| pyastar2d ms (ratio, excess, cuts) | tcod ms (ratio, excess, cuts) "
         "| skimage ms (ratio, excess, cuts) | networkx ms (ratio, n) |",
         "|---|---|---|---|---|---|---|---|---|---|---|",
@@ -352,6 +370,10 @@ def main(argv=None) -> int:
         first = rows["terrapath"]["first"]
         prep_s = f"{prep:.0f}" if prep is not None else "-"
         first_s = f"{first:.2f}" if first is not None else "-"
+        if first is not None and "pyastar2d" in rows:
+            pa = rows["pyastar2d"]["ms"]
+            cold = rows["terrapath"]["cold"]
+            first_s += f" ({first / pa:.2f}); cold {cold:.2f} ({cold / pa:.2f})"
         line = (
             f"| {label} | {len(queries)} | {tp:.2f} | {rows['terrapath']['expansions']:.0f} | {prep_s} | "
             f"{first_s} | {nojps} | "
@@ -376,8 +398,10 @@ def main(argv=None) -> int:
             "median cost above terrapath's exact optimum under the no-corner-cutting cost model; "
             "cuts = queries whose path cuts a corner or crosses a lethal cell. Uniform maps: terrapath "
             "ms after the one-time JPS+ precomputation (jump table + 4 landmark fields), whose time is "
-            "prep ms; 1st query ms = a query on a map seen for the first time (online jump point "
-            "search, nothing precomputed).",
+            "prep ms; 1st query ms (ratio to pyastar2d) = a query on a map seen for the first time "
+            "(online jump point search, nothing precomputed; its search buffers recycled from an "
+            "evicted map of the same size; cold: new buffers). Terrain: terrapath ms with 4 "
+            "landmark cost fields (prep ms), 1st query ms with the octile heuristic on a fresh map.",
             "",
         ]
         args.markdown.write_text("\n".join(head + lines) + "\n")

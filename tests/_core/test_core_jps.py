@@ -102,6 +102,8 @@ def astar_cost(free, W, H, s, t):
         W,
         t,
         1.0,
+        np.zeros(0),
+        np.zeros(0),
         g,
         parent,
         stamp,

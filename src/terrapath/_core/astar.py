@@ -64,7 +64,13 @@ __all__ = [
     "build_move_mask",
     "extract_path",
     "move_offsets",
+    "uniform_cost",
 ]
+
+#: Relative margin taken off each landmark bound: the fields are float sums of up to ~10**6
+#: terms, so their rounding (about 1e-16 x terms, relative) stays far below it and the bound
+#: stays admissible.
+LM_SLACK = 1e-10
 
 #: move k: (dx, dy); bits 0-3 orthogonal (E, W, N, S), bits 4-7 diagonal (NE, NW, SE, SW)
 MOVE_DX = np.array([1, -1, 0, 0, 1, -1, 1, -1], dtype=np.int64)
@@ -79,6 +85,30 @@ def move_offsets(W):
     off = dx + dy * W
     step = np.array([1.0, 1.0, 1.0, 1.0, SQRT2, SQRT2, SQRT2, SQRT2])
     return off, step, dx, dy
+
+
+@njit(cache=True, nogil=True)
+def uniform_cost(cost, lethal):
+    """Whether every non-lethal entry of ``cost`` has the same value (flat arrays, same size).
+
+    What :attr:`terrapath.maps.grid.GridMap.is_uniform` says, in one pass without a copy and
+    stopping at the first differing cell: it runs on a map's first query.
+    """
+    n = cost.shape[0]
+    i0 = 0
+    while i0 < n and lethal[i0]:
+        i0 += 1
+    if i0 == n:
+        return True
+    first = cost[i0]
+    # Branch-free blocks (they vectorise), with an exit between blocks.
+    for b in range(i0, n, 4096):
+        bad = 0
+        for i in range(b, min(b + 4096, n)):
+            bad |= (cost[i] != first) & (lethal[i] == 0)
+        if bad:
+            return False
+    return True
 
 
 @njit(cache=True, nogil=True)
@@ -124,6 +154,8 @@ def _astar_search_run(
     W,
     goal,
     hscale,
+    lm,
+    lg,
     g,
     parent,
     stamp,
@@ -137,6 +169,7 @@ def _astar_search_run(
 ):
     """The search loop of :func:`astar_search`; stops with GROW when the heap is nearly full."""
     off, step, dx, dy = move_offsets(W)
+    L = lg.shape[0]
     closed_tag = open_tag + 1
     gy0 = goal // W
     gx0 = goal - gy0 * W
@@ -197,16 +230,27 @@ def _astar_search_run(
             ng = gp + step[k] * (cp + hcost[q])
             if sq == open_tag and ng >= g[q]:
                 continue
-            g[q] = ng
-            parent[q] = p
-            stamp[q] = open_tag
             ax = abs(px + dx[k] - gx0)
             ay = abs(py + dy[k] - gy0)
             if ax > ay:
-                h = ax + OCT * ay
+                h = hscale * (ax + OCT * ay)
             else:
-                h = ay + OCT * ax
-            size = heap_push(keys, ties, items, size, ng + hscale * h, ng, q)
+                h = hscale * (ay + OCT * ax)
+            # Landmark bounds |d_i(q) - d_i(goal)| (none when L = 0), less a rounding margin;
+            # NaN (the goal unreachable from landmark i) compares false and is ignored.
+            base = q * L
+            for i in range(L):
+                a = lm[base + i]
+                b = lg[i]
+                d = abs(a - b) - LM_SLACK * (a + b)
+                if d > h:
+                    h = d
+            if h == np.inf:
+                continue  # q and the goal lie in different components: q leads nowhere
+            g[q] = ng
+            parent[q] = p
+            stamp[q] = open_tag
+            size = heap_push(keys, ties, items, size, ng + h, ng, q)
     state[ST_HEAP_SIZE] = size
     state[ST_EXPANSIONS] = expansions
     state[ST_NODE] = best
@@ -221,6 +265,8 @@ def astar_search(
     W,
     goal,
     hscale,
+    lm,
+    lg,
     g,
     parent,
     stamp,
@@ -247,6 +293,14 @@ def astar_search(
         Flat index of the goal cell.
     hscale : float
         ``w x min_cost``: the heuristic is ``hscale x octile distance`` (cell units).
+    lm, lg : float64 arrays, shapes (N * L,) and (L,)
+        Landmarks (ALT: Goldberg and Harrelson 2005; weight 1 only): ``lm[c * L + i]`` is the
+        cost (cell units) between landmark ``i`` and cell ``c``, ``inf`` where unreachable
+        (:func:`terrapath._core.landmarks.build_weighted_landmarks`); ``lg`` the goal's row,
+        NaN where the goal is unreachable from landmark ``i``. The heuristic is then
+        ``max(hscale x octile, max_i |d_i(n) - d_i(goal)|)``: the graph is undirected, so each
+        bound is admissible and consistent by the triangle inequality, and so is the maximum.
+        Empty arrays (``L = 0``): the octile heuristic alone.
     g : float64 array, shape (N,)
         Cost so far (cell units), valid where ``stamp`` is ``open_tag`` or ``open_tag + 1``.
     parent : int32 array, shape (N,)
@@ -278,6 +332,8 @@ def astar_search(
             W,
             goal,
             hscale,
+            lm,
+            lg,
             g,
             parent,
             stamp,

@@ -22,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .dijkstra import dijkstra_field
 from .protocol import (
     GROW,
     N_STATE_RQ,
@@ -34,7 +35,7 @@ from .protocol import (
 )
 from .radix_queue import FREE_LIST, KEY_SCALE, rq_grow, rq_push, rq_refill
 
-__all__ = ["build_landmarks", "uniform_distances"]
+__all__ = ["build_landmarks", "build_weighted_landmarks", "uniform_distances"]
 
 
 @njit(cache=True, nogil=True)
@@ -191,6 +192,76 @@ def build_landmarks(free, W, n_landmarks, rk, rg, ri, rn, heads):
         src = far
     if n < L:
         # A component smaller than L distinct cells: repeat the last field (harmless duplicates).
+        for i in range(n, L):
+            cells[i] = cells[n - 1]
+            for c in range(N):
+                lm[c * L + i] = lm[c * L + n - 1]
+    return lm, cells
+
+
+@njit(cache=True, nogil=True)
+def build_weighted_landmarks(free, hcost, mask, W, n_landmarks):
+    """Farthest-point landmarks and their exact cost fields on a map with several cell costs.
+
+    The fields of :func:`build_landmarks` over the weighted graph of
+    :func:`terrapath._core.astar.astar_search` (edge cost = step length x mean of the two cell
+    costs, cell units), each one Dijkstra (:func:`terrapath._core.dijkstra.dijkstra_field`);
+    landmarks are chosen as there (the free cell nearest the lower-left corner, then each at the
+    reachable cell of largest least cost from those chosen), so they sit on the map's periphery.
+
+    Parameters
+    ----------
+    free : uint8 array, shape (N,)
+        Padded free mask with at least one free cell.
+    hcost, mask : float64 and uint8 arrays, shape (N,)
+        Half-costs and allowed moves of the padded map (as the A* kernel takes them).
+    W : int
+        Padded row stride.
+    n_landmarks : int
+        ``L``.
+
+    Returns
+    -------
+    (lm, cells)
+        ``lm[c * L + i]`` = least cost (cell units) between landmark ``i`` and cell ``c``
+        (``inf`` if unreachable); ``cells`` the landmarks' flat indices.
+    """
+    N = free.shape[0]
+    first = -1
+    best = 1 << 62
+    for c in range(N):
+        if free[c] != 0:
+            y = c // W
+            v = (c - y * W) + y
+            if v < best:
+                best = v
+                first = c
+    L = n_landmarks
+    lm = np.empty(N * L, dtype=np.float64)
+    cells = np.empty(L, dtype=np.int64)
+    mind = np.full(N, np.inf)
+    src = first
+    n = 0
+    for i in range(L):
+        cells[i] = src
+        dist = dijkstra_field(hcost, mask, W, src)
+        n += 1
+        for c in range(N):
+            lm[c * L + i] = dist[c]
+        far = -1
+        fd = 0.0
+        for c in range(N):
+            d = dist[c]
+            if d < mind[c]:
+                mind[c] = d
+            m = mind[c]
+            if m < np.inf and m > fd:
+                fd = m
+                far = c
+        if far < 0:
+            break
+        src = far
+    if n < L:
         for i in range(n, L):
             cells[i] = cells[n - 1]
             for c in range(N):

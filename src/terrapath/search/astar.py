@@ -14,7 +14,10 @@ optimal (``Status.EXACT``); with ``w > 1`` it costs at most ``w`` x the optimum
 expanding far fewer nodes. A uniform map that serves many exact queries moves on to JPS+
 (precomputed jump distances, :mod:`terrapath._core.jps_plus`) and then to JPS+ with a landmark
 heuristic (:mod:`terrapath._core.landmarks`), each once the time spent searching the map exceeds
-its estimated build cost; :func:`prepare_jps` builds both up front. Every variant is exact.
+its estimated build cost; :func:`prepare_jps` builds both up front. A map with several cell
+costs likewise moves on, once its exact queries have spent the estimated build cost, to a
+landmark heuristic over its weighted graph (ALT, :class:`_WeightedLandmarks`), which the octile
+bound x min cost is far from on varied terrain. Every variant is exact.
 
 Threads may plan on one map at once (docs/architecture.md, "Threads"): the search buffers are
 per thread (:class:`_Workspace`), the map's read-only data and its JPS+ data are shared
@@ -31,7 +34,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .._core.astar import astar_search, build_move_mask, extract_path
+from .._core.astar import (
+    astar_search,
+    build_move_mask,
+    extract_path,
+    uniform_cost,
+)
 from .._core.astar_terrain import astar_search_terrain
 from .._core.heap import heap_new
 from .._core.jps import extract_jps_path, jps_search
@@ -42,7 +50,7 @@ from .._core.jps_plus import (
     jps_plus_start,
     nodes_new,
 )
-from .._core.landmarks import build_landmarks
+from .._core.landmarks import build_landmarks, build_weighted_landmarks
 from .._core.protocol import (
     EXHAUSTED,
     FOUND,
@@ -99,6 +107,13 @@ LANDMARK_MAX_CELLS = 1 << 22
 _TABLE_S_PER_CELL = 60e-9
 _LANDMARK_S_PER_CELL = 100e-9
 _NO_LANDMARKS = np.zeros(0)
+#: The same for the weighted landmark fields (one Dijkstra each, :class:`_WeightedLandmarks`):
+#: 0.65 s for 4 fields of the 1000 x 1000 terrain map of benchmarks/bench_astar.py.
+_WEIGHTED_LANDMARK_S_PER_CELL = 160e-9
+#: Smallest padded map whose exact queries move on to landmarks by themselves (about 254 x 254):
+#: below it a query takes a few milliseconds, and a small map's answers stay independent of
+#: its history. :func:`prepare_jps` builds them on any map.
+_WEIGHTED_LANDMARK_MIN_CELLS = 1 << 16
 
 
 @dataclass(frozen=True)
@@ -159,7 +174,7 @@ class _MapData:
     are equal and the assignment is atomic); ``jps`` is the map's :class:`_JpsPlus`.
     """
 
-    __slots__ = ("H", "W", "_hcost", "_mask", "free", "grid", "jps", "uniform")
+    __slots__ = ("H", "W", "_hcost", "_mask", "alt", "free", "grid", "jps", "uniform")
 
     def __init__(self, grid: GridMap) -> None:
         ny, nx = grid.shape
@@ -172,10 +187,17 @@ class _MapData:
         free = np.zeros((self.H, self.W), dtype=np.uint8)
         free[1:-1, 1:-1] = ~grid.lethal
         self.free = free.reshape(-1)
-        self.uniform = grid.is_uniform
+        # grid.is_uniform's answer, without its copy of the free costs (first-query latency).
+        self.uniform = bool(
+            uniform_cost(
+                np.ascontiguousarray(grid.cost).reshape(-1),
+                np.ascontiguousarray(grid.lethal).reshape(-1),
+            )
+        )
         self._hcost: np.ndarray | None = None
         self._mask: np.ndarray | None = None
         self.jps = _JpsPlus(self)
+        self.alt = _WeightedLandmarks(self)
 
     @property
     def hcost(self) -> np.ndarray:
@@ -282,7 +304,121 @@ class _JpsPlus:
         return lm, lg
 
 
+class _WeightedLandmarks:
+    """Landmark fields of one map with several cell costs, shared by its threads (ALT).
+
+    Exact plain A* on such a map (weight 1) uses the octile x min-cost heuristic, which on
+    varied terrain is weak (the optimum costs well above the cheapest cell per metre, so A*
+    expands most cells whose f is below it). :data:`LANDMARKS` exact cost fields bound the
+    remaining cost far more tightly (the ``lm``/``lg`` arguments of :func:`terrapath._core.astar.astar_search`). They cost
+    one Dijkstra each, so the ski-rental rule of :class:`_JpsPlus` decides: a map's exact
+    queries search with the octile heuristic until their time exceeds the estimated build cost,
+    then the fields are built once (under a lock; a query that finds another thread building
+    searches without them) and every later exact query uses them. :func:`prepare_jps` builds
+    them up front. ``lm`` is complete before it is stored and never written after.
+    """
+
+    __slots__ = ("_account", "_build", "lm", "m", "spent_s")
+
+    def __init__(self, m: _MapData) -> None:
+        self.m = m
+        self.lm: np.ndarray | None = None
+        self.spent_s = 0.0
+        self._account = threading.Lock()
+        self._build = threading.Lock()
+
+    def fits(self) -> bool:
+        return self.m.H * self.m.W <= LANDMARK_MAX_CELLS and bool(self.m.free.any())
+
+    def build(self, wait: bool = True) -> None:
+        """Build the fields unless built (skipped while another thread builds, ``wait=False``)."""
+        if self.lm is None and self._build.acquire(blocking=wait):
+            try:
+                if self.lm is None:
+                    m = self.m
+                    self.lm, _cells = build_weighted_landmarks(
+                        m.free, m.hcost, m.mask, m.W, LANDMARKS
+                    )
+            finally:
+                self._build.release()
+
+    def charge(self, seconds: float) -> None:
+        """Add an exact query's search time to the map's ski-rental account."""
+        with self._account:
+            self.spent_s += seconds
+
+    def ready(self) -> bool:
+        """Whether this query runs with landmarks (building them once they are paid for)."""
+        if self.lm is None:
+            n = self.m.H * self.m.W
+            if (
+                n < _WEIGHTED_LANDMARK_MIN_CELLS
+                or not self.fits()
+                or self.spent_s < _WEIGHTED_LANDMARK_S_PER_CELL * LANDMARKS * n
+            ):
+                return False
+            self.build(wait=False)
+        return self.lm is not None
+
+    def goal_row(self, t: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(lm, lg)`` for a query to flat cell ``t`` (NaN where unreachable); needs ``lm``."""
+        lm = self.lm
+        assert lm is not None
+        lg = lm[t * LANDMARKS : (t + 1) * LANDMARKS].copy()
+        lg[~np.isfinite(lg)] = np.nan
+        return lm, lg
+
+
 # ---------------------------------------------------------------------------- per-thread buffers
+class _BufferPool:
+    """The ``g``, ``parent`` and ``stamp`` buffers (with the stamp tag) of dropped workspaces.
+
+    A fresh workspace's buffers are untouched pages, so its first search pays a page fault per
+    4 KiB it touches: about 1 ms on a 512 x 512 map and 35 ms on a 1000 x 1000 one, a third to
+    a half of a short first query. An application that replaces its map by a new one of the
+    same size (a costmap update, a fresh ``GridMap`` per cycle) gets the buffers of the
+    workspace that the :class:`WorkspaceCache` evicted instead, pages already mapped. Buffers
+    in the pool belong to no workspace (one is put here only when its workspace is
+    garbage-collected), and the taker goes on from the stored tag, so stale stamps stay stale.
+    At most :data:`_POOL_MAX_SETS` sets and :data:`_POOL_MAX_BYTES` in all are kept, the
+    oldest dropped first.
+    """
+
+    def __init__(self) -> None:
+        # Re-entrant: a workspace collected while this thread holds the lock gives from __del__.
+        self._lock = threading.RLock()
+        self._sets: list[tuple[np.ndarray, np.ndarray, np.ndarray, int]] = []
+
+    def give(self, g: np.ndarray, parent: np.ndarray, stamp: np.ndarray, tag: int) -> None:
+        nbytes = g.nbytes + parent.nbytes + stamp.nbytes
+        if nbytes > _POOL_MAX_BYTES:
+            return
+        with self._lock:
+            self._sets.append((g, parent, stamp, tag))
+            while len(self._sets) > _POOL_MAX_SETS or (
+                sum(a.nbytes + b.nbytes + c.nbytes for a, b, c, _ in self._sets) > _POOL_MAX_BYTES
+            ):
+                self._sets.pop(0)
+
+    def take(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, int] | None:
+        """A set of ``n``-cell buffers, most recently given first, or None."""
+        with self._lock:
+            for i in range(len(self._sets) - 1, -1, -1):
+                if self._sets[i][0].shape[0] == n:
+                    return self._sets.pop(i)
+        return None
+
+    def clear(self) -> None:
+        with self._lock:
+            self._sets.clear()
+
+
+#: Limits of :class:`_BufferPool` (16 bytes a cell: 4 sets of a 2048 x 2048 map fit).
+_POOL_MAX_SETS = 4
+_POOL_MAX_BYTES = 1 << 28
+_POOL = _BufferPool()
+
+
 class _Workspace(StampedWorkspace):
     """One thread's search buffers for one map, reused between its queries; ``m`` is the map's
     shared :class:`_MapData` (``free``, ``hcost``, ``mask``, ``uniform`` and ``jps`` read it).
@@ -311,16 +447,28 @@ class _Workspace(StampedWorkspace):
         self.grid = grid
         self.H, self.W = self.m.H, self.m.W
         n = self.H * self.W
-        # Untouched pages of np.empty/np.zeros cost no memory, so a short query on a big map stays small.
-        self.g = np.empty(n, dtype=np.float64)
-        self.parent = np.empty(n, dtype=np.int32)
-        self.stamp = np.zeros(n, dtype=np.uint32)
+        pooled = _POOL.take(n)
+        if pooled is not None:
+            self.g, self.parent, self.stamp, self.tag = pooled
+        else:
+            # Untouched pages of np.empty/np.zeros cost no memory, so a short query on a big
+            # map stays small.
+            self.g = np.empty(n, dtype=np.float64)
+            self.parent = np.empty(n, dtype=np.int32)
+            self.stamp = np.zeros(n, dtype=np.uint32)
+            self.tag = 0
         self.heap = heap_new(4096)
-        self.tag = 0
         self.jnodes: np.ndarray | None = None
         self.jseen: np.ndarray | None = None
         self.jqueue: tuple[np.ndarray, ...] | None = None
         self.jtag = 0
+
+    def __del__(self) -> None:
+        # Hand the search buffers to the next workspace of a map of this size (_BufferPool).
+        try:
+            _POOL.give(self.g, self.parent, self.stamp, self.tag)
+        except Exception:
+            pass  # interpreter shutdown (module globals gone): nothing to hand over
 
     @property
     def free(self) -> np.ndarray:
@@ -371,8 +519,9 @@ def prepare_jps(grid: GridMap) -> dict[str, float]:
 
     For applications that will run many exact queries on one map: afterwards every JPS query on
     ``grid`` uses JPS+ with landmarks (where the map's size allows; see :data:`JPS_PLUS_MAX_BYTES`
-    and :data:`LANDMARK_MAX_CELLS`). Maps with several cell costs are left alone. The data are
-    shared by every thread that plans on ``grid``.
+    and :data:`LANDMARK_MAX_CELLS`). On a map with several cell costs it builds the landmark
+    fields of exact plain A* instead (:class:`_WeightedLandmarks`; ``table_s`` stays 0). The
+    data are shared by every thread that plans on ``grid``.
 
     Returns
     -------
@@ -383,6 +532,11 @@ def prepare_jps(grid: GridMap) -> dict[str, float]:
     out = {"table_s": 0.0, "landmarks_s": 0.0, "table_bytes": 0.0, "landmark_bytes": 0.0}
     m = workspace(grid).m
     if not m.uniform:
+        if m.alt.lm is None and m.alt.fits():
+            t0 = time.perf_counter()
+            m.alt.build()
+            out["landmarks_s"] = time.perf_counter() - t0
+        out["landmark_bytes"] = float(m.alt.lm.nbytes) if m.alt.lm is not None else 0.0
         return out
     jp = m.jps
     if jp.table is None and jp.table_fits():
@@ -481,8 +635,12 @@ def _run_heap(
     tag: int,
     state: np.ndarray,
     fstate: np.ndarray,
+    landmarks: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> str | None:
-    """Run A* (or online JPS) to the goal ``t`` in chunks; returns the limit that stopped it."""
+    """Run A* (or online JPS) to the goal ``t`` in chunks; returns the limit that stopped it.
+
+    ``landmarks`` (plain exact A* only): ``(lm, lg)`` of :meth:`_WeightedLandmarks.goal_row`.
+    """
     opts = q.options
     w = opts.heuristic_weight
     heap = list(ws.heap)
@@ -495,6 +653,7 @@ def _run_heap(
             return state[ST_STATUS] == LIMIT
     else:
         hcost, mask, hscale = ws.hcost, ws.mask, w * q.grid.min_cost
+        lm, lg = landmarks if landmarks is not None else (_NO_LANDMARKS, _NO_LANDMARKS)
 
         def step(todo: int) -> bool:
             heap[:] = astar_search(
@@ -503,6 +662,8 @@ def _run_heap(
                 ws.W,
                 t,
                 hscale,
+                lm,
+                lg,
                 ws.g,
                 ws.parent,
                 ws.stamp,
@@ -603,7 +764,8 @@ def plan_astar(
         ``path`` through the centres of the visited cells (world metres, shape (N, 2));
         ``cost`` = ``path_cost(grid, path)`` in cost x metres; ``stats`` holds
         ``jump_points`` (bool), ``jps_plus`` (bool: precomputed jump distances used),
-        ``landmarks`` (with ``jps_plus``: landmarks in the heuristic), ``heuristic_weight``,
+        ``landmarks`` (with ``jps_plus``, or plain exact A* on a map with several costs:
+        landmarks in the heuristic), ``heuristic_weight``,
         ``start_cell``, ``goal_cell`` and, on ``TIMEOUT``, ``limit`` (which limit stopped the
         search).
 
@@ -663,6 +825,18 @@ def _plan(
     use_jps = _use_jump_points(grid, ws, q.options)
     jp = ws.jps if use_jps and allow_jps_plus else None
     jps_plus = _jps_plus_ready(jp, q.options)
+    opts = q.options
+    # Landmarks on a map with several costs: exact plain A* only, and (as JPS+) not for the
+    # canonical path nor a recorded closed set, which must not depend on the map's history.
+    alt = (
+        ws.m.alt
+        if allow_jps_plus
+        and not use_jps
+        and not ws.uniform
+        and opts.heuristic_weight == 1.0
+        and not opts.record_expanded
+        else None
+    )
     q.stats.update(
         jump_points=use_jps,
         heuristic_weight=q.options.heuristic_weight,
@@ -672,7 +846,7 @@ def _plan(
     )
     s, t = ws.flat(sx, sy), ws.flat(gx, gy)
     h0 = _octile(sx, sy, gx, gy)
-    tag, state, limit_hit = _search(q, ws, use_jps, jps_plus, s, t, h0, jp)
+    tag, state, limit_hit = _search(q, ws, use_jps, jps_plus, s, t, h0, jp, alt)
     return _result(q, ws, use_jps, jps_plus, tag, state, limit_hit, heading)
 
 
@@ -685,12 +859,15 @@ def _search(
     t: int,
     octile: float,
     jp: _JpsPlus | None,
+    alt: _WeightedLandmarks | None = None,
 ) -> tuple[int, np.ndarray, str | None]:
     """Seed the queue with ``s`` and run the chosen variant to ``t``: ``(tag, state, limit)``.
 
     ``octile`` is the start's octile distance to the goal in cells. With ``jp`` (a JPS query
     that may use JPS+) the search time counts towards building the map's JPS+ data (the
-    ski-rental rule of :class:`_JpsPlus`).
+    ski-rental rule of :class:`_JpsPlus`); with ``alt`` (an exact plain A* query on a map with
+    several costs) towards its landmark fields (:class:`_WeightedLandmarks`), and the query
+    uses them once they are built.
     """
     w = q.options.heuristic_weight
     if jps_plus:
@@ -700,12 +877,21 @@ def _search(
         tag, state, fstate = _seed_jps_plus(ws, s, t)
         ts = time.perf_counter()
         limit_hit = _run_jps_plus(q, ws, jp.table, t, tag, state, fstate, landmarks)
+    elif alt is not None and alt.ready():
+        q.stats["landmarks"] = LANDMARKS
+        # The start's key only orders the first pop; the kernel computes every other one.
+        tag, state, fstate = _seed_heap(ws, s, octile * ws.grid.min_cost)
+        ts = time.perf_counter()
+        limit_hit = _run_heap(q, ws, False, t, tag, state, fstate, alt.goal_row(t))
+        alt = None  # built: nothing left to pay for
     else:
         tag, state, fstate = _seed_heap(ws, s, octile * (w if use_jps else w * ws.grid.min_cost))
         ts = time.perf_counter()
         limit_hit = _run_heap(q, ws, use_jps, t, tag, state, fstate)
     if jp is not None:
         jp.charge(time.perf_counter() - ts)
+    if alt is not None:
+        alt.charge(time.perf_counter() - ts)
     return tag, state, limit_hit
 
 
