@@ -725,6 +725,32 @@ def reference_grid_dijkstra(
     return float(d[idx[goal[1], goal[0]]])
 
 
+def grid_graph(cost: np.ndarray):
+    """The 8-connected no-corner-cutting graph of a cost array (``inf``: lethal), for scipy.
+
+    Edge cost = step length (1 or sqrt 2 cells) x the mean of the two cell costs; a diagonal needs
+    both orthogonal cells free. Each edge is stored once: search it with ``directed=False``.
+    """
+    from scipy.sparse import coo_matrix
+
+    ny, nx = cost.shape
+    free = np.isfinite(cost)
+    idx = np.arange(ny * nx).reshape(ny, nx)
+    rows, cols, w = [], [], []
+    for dx, dy in ((1, 0), (0, 1), (1, 1), (-1, 1)):
+        for y in range(ny):
+            for x in range(nx):
+                x2, y2 = x + dx, y + dy
+                if not (0 <= x2 < nx and 0 <= y2 < ny) or not (free[y, x] and free[y2, x2]):
+                    continue
+                if dx and dy and not (free[y, x2] and free[y2, x]):
+                    continue
+                rows.append(idx[y, x])
+                cols.append(idx[y2, x2])
+                w.append((math.sqrt(2.0) if dx and dy else 1.0) * (cost[y, x] + cost[y2, x2]) / 2.0)
+    return coo_matrix((w, (rows, cols)), shape=(ny * nx, ny * nx)).tocsr()
+
+
 def raw_pgm(path: str | os.PathLike[str]) -> np.ndarray:
     """An 8-bit P5 (PGM) raster, row 0 at the top: a parser of its own, for the ROS map oracles."""
     with open(path, "rb") as f:

@@ -6,10 +6,9 @@ import math
 
 import numpy as np
 import pytest
-from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from reference import reference_astar
+from reference import grid_graph, reference_astar
 from terrapath.errors import GoalBlocked, InvalidParameter, OutOfBounds, StartBlocked
 from terrapath.maps.grid import GridMap
 from terrapath.search.astar import AStarOptions, plan_astar
@@ -23,27 +22,6 @@ try:
     from terrapath.path.metrics import path_cost
 except ImportError:  # pragma: no cover - written by another module owner
     path_cost = None
-
-
-def grid_graph(cost: np.ndarray):
-    """The 8-connected no-corner-cutting graph, edge cost = step length x mean cell cost."""
-    ny, nx = cost.shape
-    free = np.isfinite(cost)
-    idx = np.arange(ny * nx).reshape(ny, nx)
-    rows, cols, w = [], [], []
-    for dx, dy in ((1, 0), (0, 1), (1, 1), (-1, 1)):
-        for y in range(ny):
-            for x in range(nx):
-                x2, y2 = x + dx, y + dy
-                if not (0 <= x2 < nx and 0 <= y2 < ny) or not (free[y, x] and free[y2, x2]):
-                    continue
-                if dx and dy and not (free[y, x2] and free[y2, x]):
-                    continue
-                step = SQRT2 if dx and dy else 1.0
-                rows.append(idx[y, x])
-                cols.append(idx[y2, x2])
-                w.append(step * (cost[y, x] + cost[y2, x2]) / 2.0)
-    return coo_matrix((w, (rows, cols)), shape=(ny * nx, ny * nx)).tocsr()
 
 
 def centre(cell):

@@ -7,36 +7,14 @@ import threading
 
 import numpy as np
 import pytest
-from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 import terrapath.search.astar as A
+from reference import grid_graph
 from terrapath._core.landmarks import build_weighted_landmarks
 from terrapath.maps.grid import GridMap
 from terrapath.search.astar import AStarOptions, plan_astar, plan_astar_canonical, prepare_jps
 from terrapath.search.result import Status
-
-SQRT2 = math.sqrt(2.0)
-
-
-def grid_graph(cost: np.ndarray):
-    """8-connected, no corner cutting, edge cost = step length x mean of the two cell costs."""
-    ny, nx = cost.shape
-    free = np.isfinite(cost)
-    idx = np.arange(ny * nx).reshape(ny, nx)
-    rows, cols, w = [], [], []
-    for dx, dy in ((1, 0), (0, 1), (1, 1), (-1, 1)):
-        for y in range(ny):
-            for x in range(nx):
-                x2, y2 = x + dx, y + dy
-                if not (0 <= x2 < nx and 0 <= y2 < ny) or not (free[y, x] and free[y2, x2]):
-                    continue
-                if dx and dy and not (free[y, x2] and free[y2, x]):
-                    continue
-                rows.append(idx[y, x])
-                cols.append(idx[y2, x2])
-                w.append((SQRT2 if dx and dy else 1.0) * (cost[y, x] + cost[y2, x2]) / 2.0)
-    return coo_matrix((w, (rows, cols)), shape=(ny * nx, ny * nx)).tocsr()
 
 
 def random_weighted(rng, walls: bool = False):

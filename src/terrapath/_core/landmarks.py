@@ -131,6 +131,50 @@ def uniform_distances(free, W, source, dist, rk, rg, ri, rn, heads):
 
 
 @njit(cache=True, nogil=True)
+def _first_landmark(free, W):
+    """The free cell with the smallest x + y (a corner of the map's free space)."""
+    first = -1
+    best = 1 << 62
+    for c in range(free.shape[0]):
+        if free[c] != 0:
+            y = c // W
+            v = (c - y * W) + y
+            if v < best:
+                best = v
+                first = c
+    return first
+
+
+@njit(cache=True, nogil=True)
+def _keep_field(lm, L, i, dist, mind):
+    """Store ``dist`` as landmark ``i``'s field and fold it into ``mind`` (the least distance to
+    any landmark so far); returns the reachable cell farthest from every landmark so far, the
+    next landmark (-1 when none is left)."""
+    far = -1
+    fd = 0.0
+    for c in range(dist.shape[0]):
+        d = dist[c]
+        lm[c * L + i] = d
+        if d < mind[c]:
+            mind[c] = d
+        m = mind[c]
+        if m < np.inf and m > fd:
+            fd = m
+            far = c
+    return far
+
+
+@njit(cache=True, nogil=True)
+def _repeat_last(lm, cells, L, n):
+    """A component smaller than ``L`` distinct cells: repeat field ``n - 1`` (harmless duplicates)."""
+    N = lm.shape[0] // L
+    for i in range(n, L):
+        cells[i] = cells[n - 1]
+        for c in range(N):
+            lm[c * L + i] = lm[c * L + n - 1]
+
+
+@njit(cache=True, nogil=True)
 def build_landmarks(free, W, n_landmarks, rk, rg, ri, rn, heads):
     """Farthest-point landmarks and their distance fields.
 
@@ -153,16 +197,7 @@ def build_landmarks(free, W, n_landmarks, rk, rg, ri, rn, heads):
         landmarks' flat indices.
     """
     N = free.shape[0]
-    # First landmark: the free cell with the smallest x + y (a corner of the map's free space).
-    first = -1
-    best = 1 << 62
-    for c in range(N):
-        if free[c] != 0:
-            y = c // W
-            v = (c - y * W) + y
-            if v < best:
-                best = v
-                first = c
+    first = _first_landmark(free, W)
     L = n_landmarks
     lm = np.empty(N * L, dtype=np.float64)
     cells = np.empty(L, dtype=np.int64)
@@ -174,28 +209,12 @@ def build_landmarks(free, W, n_landmarks, rk, rg, ri, rn, heads):
         cells[i] = src
         rk, rg, ri, rn = uniform_distances(free, W, src, dist, rk, rg, ri, rn, heads)
         n += 1
-        for c in range(N):
-            lm[c * L + i] = dist[c]
-        # Next: the reachable cell farthest from every landmark so far.
-        far = -1
-        fd = 0.0
-        for c in range(N):
-            d = dist[c]
-            if d < mind[c]:
-                mind[c] = d
-            m = mind[c]
-            if m < np.inf and m > fd:
-                fd = m
-                far = c
+        far = _keep_field(lm, L, i, dist, mind)
         if far < 0:
             break
         src = far
     if n < L:
-        # A component smaller than L distinct cells: repeat the last field (harmless duplicates).
-        for i in range(n, L):
-            cells[i] = cells[n - 1]
-            for c in range(N):
-                lm[c * L + i] = lm[c * L + n - 1]
+        _repeat_last(lm, cells, L, n)
     return lm, cells
 
 
@@ -227,15 +246,7 @@ def build_weighted_landmarks(free, hcost, mask, W, n_landmarks):
         (``inf`` if unreachable); ``cells`` the landmarks' flat indices.
     """
     N = free.shape[0]
-    first = -1
-    best = 1 << 62
-    for c in range(N):
-        if free[c] != 0:
-            y = c // W
-            v = (c - y * W) + y
-            if v < best:
-                best = v
-                first = c
+    first = _first_landmark(free, W)
     L = n_landmarks
     lm = np.empty(N * L, dtype=np.float64)
     cells = np.empty(L, dtype=np.int64)
@@ -246,24 +257,10 @@ def build_weighted_landmarks(free, hcost, mask, W, n_landmarks):
         cells[i] = src
         dist = dijkstra_field(hcost, mask, W, src)
         n += 1
-        for c in range(N):
-            lm[c * L + i] = dist[c]
-        far = -1
-        fd = 0.0
-        for c in range(N):
-            d = dist[c]
-            if d < mind[c]:
-                mind[c] = d
-            m = mind[c]
-            if m < np.inf and m > fd:
-                fd = m
-                far = c
+        far = _keep_field(lm, L, i, dist, mind)
         if far < 0:
             break
         src = far
     if n < L:
-        for i in range(n, L):
-            cells[i] = cells[n - 1]
-            for c in range(N):
-                lm[c * L + i] = lm[c * L + n - 1]
+        _repeat_last(lm, cells, L, n)
     return lm, cells
