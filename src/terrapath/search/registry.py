@@ -209,6 +209,12 @@ def _hybrid_astar() -> tuple[Adapter, type]:
     return plan_hybrid_astar, HybridAStarOptions
 
 
+def _adaptive() -> tuple[Adapter, type]:
+    from .adaptive import AdaptiveOptions, plan_adaptive
+
+    return plan_adaptive, AdaptiveOptions
+
+
 _RECORDS = (
     Method(
         "astar",
@@ -270,6 +276,13 @@ _RECORDS = (
         repaired_heuristic=HeuristicRepair(
             "cost-to-go", MappingProxyType({"obstacle_heuristic": "full"})
         ),
+    ),
+    Method(
+        "adaptive",
+        "exact 8-connected A* over the border cells of uniform quadtree leaves (large maps)",
+        _adaptive,
+        incremental="astar",  # the same optimum as A*: D* Lite repairs its plans
+        terrain=True,  # a terrain field runs the fine-grid terrain A* (search/adaptive.py)
     ),
 )
 
