@@ -19,7 +19,6 @@ for the map (shared by threads, read-only once complete); the search buffers are
 
 from __future__ import annotations
 
-import math
 import threading
 import time
 from dataclasses import dataclass
@@ -416,11 +415,6 @@ def plan_adaptive(
         q.stats["limit"] = limit_hit
         q.stats["reached_cell"] = (int(ix[-1]), int(iy[-1]))
     return q.found(status, path, path_cost(grid, xy), expansions)
-
-
-def _octile(ax: int, ay: int, bx: int, by: int) -> float:
-    dx, dy = abs(ax - bx), abs(ay - by)
-    return max(dx, dy) + (math.sqrt(2.0) - 1.0) * min(dx, dy)
 
 
 def _plan_terrain(

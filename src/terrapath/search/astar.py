@@ -216,7 +216,26 @@ class _MapData:
         return self._mask
 
 
-class _JpsPlus:
+class _SkiRental:
+    """A map's account for one-time data (the "ski rental" rule): the search time its queries
+    have spent (``spent_s``, added under ``_account``) and the lock that builds the data once
+    (``_build``). Subclasses say what the data are and when they are paid for."""
+
+    __slots__ = ("_account", "_build", "m", "spent_s")
+
+    def __init__(self, m: _MapData) -> None:
+        self.m = m
+        self.spent_s = 0.0
+        self._account = threading.Lock()
+        self._build = threading.Lock()
+
+    def charge(self, seconds: float) -> None:
+        """Add a query's search time to the map's account."""
+        with self._account:
+            self.spent_s += seconds
+
+
+class _JpsPlus(_SkiRental):
     """JPS+ data of one uniform map, shared by its threads: jump table, landmarks, ski rental.
 
     Precomputation is paid for only by maps that are searched enough to recover it (the "ski
@@ -230,15 +249,12 @@ class _JpsPlus:
     meanwhile. ``table`` and ``lm`` are complete before they are stored and never written after.
     """
 
-    __slots__ = ("_account", "_build", "lm", "m", "spent_s", "table")
+    __slots__ = ("lm", "table")
 
     def __init__(self, m: _MapData) -> None:
-        self.m = m
+        super().__init__(m)
         self.table: np.ndarray | None = None
         self.lm: np.ndarray | None = None
-        self.spent_s = 0.0
-        self._account = threading.Lock()
-        self._build = threading.Lock()
 
     @property
     def n(self) -> int:
@@ -274,11 +290,6 @@ class _JpsPlus:
             finally:
                 self._build.release()
 
-    def charge(self, seconds: float) -> None:
-        """Add a JPS query's search time to the map's ski-rental account."""
-        with self._account:
-            self.spent_s += seconds
-
     def ready(self) -> bool:
         """Whether this query should run JPS+ (building what the ski-rental rule has paid for)."""
         if self.table is None:
@@ -304,13 +315,14 @@ class _JpsPlus:
         return lm, lg
 
 
-class _WeightedLandmarks:
+class _WeightedLandmarks(_SkiRental):
     """Landmark fields of one map with several cell costs, shared by its threads (ALT).
 
     Exact plain A* on such a map (weight 1) uses the octile x min-cost heuristic, which on
     varied terrain is weak (the optimum costs well above the cheapest cell per metre, so A*
     expands most cells whose f is below it). :data:`LANDMARKS` exact cost fields bound the
-    remaining cost far more tightly (the ``lm``/``lg`` arguments of :func:`terrapath._core.astar.astar_search`). They cost
+    remaining cost far more tightly (the ``lm``/``lg`` arguments of
+    :func:`terrapath._core.astar.astar_search`). They cost
     one Dijkstra each, so the ski-rental rule of :class:`_JpsPlus` decides: a map's exact
     queries search with the octile heuristic until their time exceeds the estimated build cost,
     then the fields are built once (under a lock; a query that finds another thread building
@@ -318,14 +330,11 @@ class _WeightedLandmarks:
     them up front. ``lm`` is complete before it is stored and never written after.
     """
 
-    __slots__ = ("_account", "_build", "lm", "m", "spent_s")
+    __slots__ = ("lm",)
 
     def __init__(self, m: _MapData) -> None:
-        self.m = m
+        super().__init__(m)
         self.lm: np.ndarray | None = None
-        self.spent_s = 0.0
-        self._account = threading.Lock()
-        self._build = threading.Lock()
 
     def fits(self) -> bool:
         return self.m.H * self.m.W <= LANDMARK_MAX_CELLS and bool(self.m.free.any())
@@ -341,11 +350,6 @@ class _WeightedLandmarks:
                     )
             finally:
                 self._build.release()
-
-    def charge(self, seconds: float) -> None:
-        """Add an exact query's search time to the map's ski-rental account."""
-        with self._account:
-            self.spent_s += seconds
 
     def ready(self) -> bool:
         """Whether this query runs with landmarks (building them once they are paid for)."""
